@@ -9,6 +9,8 @@
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
+use crate::real::Real;
+
 /// pi/2 = FRAC_PI_2 + MOREBITS (the rounding error of FRAC_PI_2).
 const MOREBITS: f64 = 6.123233995736765886130e-17;
 
@@ -63,6 +65,60 @@ pub fn atan2_array<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
     out
 }
 
+/// atan2(y, x) [rad] in [-pi, pi] with a single division, over scalars or lane blocks (the closed-form kernels'
+/// version). The same Cephes rational as [`atan2`], evaluated homogeneously in (num^2, den^2) so that the argument
+/// reduction and the rational share one division; within 6e-16 of libm. Valid for max(|y|, |x|) in
+/// [1e-30, 1e30] or exactly 0 (0 for (0, 0)), which every argument of the IK kernels is: outside that range the
+/// fifth powers of the homogeneous form under- or overflow. (The public [`atan2`] has no such restriction.)
+#[inline(always)]
+pub(crate) fn atan2_1div<T: Real>(y: T, x: T) -> T {
+    const P0: f64 = -8.750608600031904122785e-01;
+    const P1: f64 = -1.615753718733365076637e+01;
+    const P2: f64 = -7.500855792314704667340e+01;
+    const P3: f64 = -1.228866684490136173410e+02;
+    const P4: f64 = -6.485021904942025371773e+01;
+    const Q0: f64 = 2.485846490142306297962e+01;
+    const Q1: f64 = 1.650270098316988542046e+02;
+    const Q2: f64 = 4.328810604912902668951e+02;
+    const Q3: f64 = 4.853903996359136964868e+02;
+    const Q4: f64 = 1.945506571482613964425e+02;
+    let c = T::splat;
+    let ax = x.abs();
+    let ay = y.abs();
+    let swap = ay.gt(ax);
+    let mn = T::select(swap, ax, ay);
+    let mx = T::select(swap, ay, ax);
+    let big = mn.gt(c(0.66) * mx);
+    let num = T::select(big, mn - mx, mn);
+    let den = T::select(big, mn + mx, mx);
+    let den = T::select(den.gt(c(0.0)), den, c(1.0));
+    // atan(t), t = num / den: t + t z P(z) / Q(z) with z = t^2, times den^10 / den^10
+    let n2 = num * num;
+    let d2 = den * den;
+    let d4 = d2 * d2;
+    let d6 = d4 * d2;
+    let d8 = d4 * d4;
+    let p = (((c(P0) * n2 + c(P1) * d2) * n2 + c(P2) * d4) * n2 + c(P3) * d6) * n2 + c(P4) * d8;
+    let q = ((((n2 + c(Q0) * d2) * n2 + c(Q1) * d4) * n2 + c(Q2) * d6) * n2 + c(Q3) * d8) * n2
+        + c(Q4) * (d8 * d2);
+    let inv = c(1.0) / (den * q);
+    let mut r = num * q * inv + num * n2 * p * inv;
+    r = r + T::select(big, c(FRAC_PI_4 + 0.5 * MOREBITS), c(0.0));
+    r = T::select(swap, c(FRAC_PI_2) - r + c(MOREBITS), r);
+    r = T::select(x.lt(c(0.0)), c(PI) - r, r);
+    r.copysign(y)
+}
+
+/// [`atan2_1div`] over fixed-size arrays (for scalars, a loop the compiler vectorises).
+#[inline(always)]
+pub(crate) fn atan2_1div_array<T: Real, const N: usize>(y: &[T; N], x: &[T; N]) -> [T; N] {
+    let mut r = *y;
+    for i in 0..N {
+        r[i] = atan2_1div(y[i], x[i]);
+    }
+    r
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -94,6 +150,38 @@ mod tests {
             worst = worst.max(e);
         }
         assert!(worst < 4.5e-16, "worst atan2 error {worst:e}");
+    }
+
+    #[test]
+    fn one_division_atan2_matches_libm_over_its_range() {
+        use crate::real::Lanes;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut worst = 0.0f64;
+        for k in 0..400_000 {
+            let scale = 10f64.powi(rng.random_range(-24..25));
+            let (y, x) = if k % 7 == 0 {
+                let v: f64 = rng.random_range(-1.0..1.0) * scale;
+                [(v, v), (v, -v), (0.0, v), (v, 0.0), (-v, v), (0.0, 0.0), (v, 0.66 * v)][k % 7]
+            } else {
+                let s2 = scale * 10f64.powi(rng.random_range(-3..2));
+                (rng.random_range(-1.0..1.0) * scale, rng.random_range(-1.0..1.0) * s2)
+            };
+            let m = y.abs().max(x.abs());
+            if m != 0.0 && !(1e-25..=1e25).contains(&m) {
+                continue;
+            }
+            let a = atan2_1div(y, x);
+            let want = if y == 0.0 && x == 0.0 { 0.0 } else { y.atan2(x) };
+            let e = (a - want).abs();
+            let e = e.min((e - 2.0 * PI).abs());
+            assert!(e < 6e-16, "atan2_1div({y:e}, {x:e}) = {a}, libm {want}");
+            worst = worst.max(e);
+            // lanes give the scalar result bit for bit
+            let l = atan2_1div(Lanes([y, -y, y, 0.0]), Lanes([x, x, -x, 1.0]));
+            assert_eq!(l.0[0].to_bits(), a.to_bits());
+            assert_eq!(l.0[2].to_bits(), atan2_1div(y, -x).to_bits());
+        }
+        assert!(worst < 6e-16, "worst atan2_1div error {worst:e}");
     }
 }
 

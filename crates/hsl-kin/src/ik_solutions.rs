@@ -139,16 +139,6 @@ pub(crate) fn wrap(mut x: f64) -> f64 {
     x
 }
 
-/// [`wrap`] with selects only (the same result bit for bit), for vectorised loops.
-#[inline(always)]
-fn wrap_select(x: f64) -> f64 {
-    // an angle above pi moves down to > -pi, so the upward steps cannot undo the downward ones
-    let mut v = if x > PI { x - TAU } else { x };
-    v = if v > PI { v - TAU } else { v };
-    v = if v <= -PI { v + TAU } else { v };
-    if v <= -PI { v + TAU } else { v }
-}
-
 /// Per-joint data the solvers need to turn a D-H angle into a servo angle and check its limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct JointMap {
@@ -193,6 +183,14 @@ pub(crate) struct LaneMaps<const L: usize> {
 }
 
 impl<const L: usize> LaneMaps<L> {
+    /// Whether any joint's range reaches +-pi (then a wrapped angle may be shifted by 2 pi into range).
+    pub(crate) fn shift(&self) -> bool {
+        self.shift
+    }
+    /// Whether D-H angles within [-2 pi, 2 pi] wrap in one step (every |offset| <= pi/2, sign +-1).
+    pub(crate) fn short_wrap(&self) -> bool {
+        self.short_wrap
+    }
     pub(crate) fn new<const N: usize>(maps: &[JointMap; N]) -> Self {
         let b = L / N;
         let f = |g: &dyn Fn(&JointMap) -> f64| std::array::from_fn(|l| g(&maps[l / b]));
@@ -332,70 +330,6 @@ impl<const L: usize, const B: usize> BranchLanes<L, B> {
         self.fill(&mut out);
         out
     }
-
-    /// The batch output row, straight from the lanes: exactly what [`batch_row`] writes for
-    /// `Ok(self.solutions())` (nearest within-limits branch, else the least-violating one), without building
-    /// the [`IkSolutions`].
-    #[inline(always)]
-    pub(crate) fn nearest_row<const N: usize>(
-        &self,
-        q_ref: &[f64; N],
-        out: &mut [f64; N],
-    ) -> IkStatus {
-        let (violation, _) = self.violations::<N>();
-        // distances of every branch, vertically (same summation order as `IkBranch::distance_sq`)
-        let mut dist = [0.0; B];
-        if self.wrapped && q_ref.iter().all(|r| r.abs() <= PI) {
-            // q in (-pi, pi] and q_ref in [-pi, pi]: the difference is in [-2 pi, 2 pi], where one step each way
-            // is all that `wrap` does (its second steps never apply), bit for bit
-            for i in 0..N {
-                for b in 0..B {
-                    let x = self.q[i * B + b] - q_ref[i];
-                    let v = if x > PI { x - TAU } else { x };
-                    let e = if v <= -PI { v + TAU } else { v };
-                    dist[b] += e * e;
-                }
-            }
-        } else {
-            for i in 0..N {
-                for b in 0..B {
-                    let e = wrap_select(self.q[i * B + b] - q_ref[i]);
-                    dist[b] += e * e;
-                }
-            }
-        }
-        let mut best_in = usize::MAX;
-        let mut best_d = 0.0;
-        for b in 0..B {
-            let d = dist[b];
-            if self.keep[b] && violation[b] <= 0.0 && (best_in == usize::MAX || d < best_d) {
-                best_in = b;
-                best_d = d;
-            }
-        }
-        let (b, status) = if best_in != usize::MAX {
-            (best_in, IkStatus::Ok)
-        } else {
-            // no branch within the limits: the least-violating one (searched only then)
-            let mut least = usize::MAX;
-            let mut least_v = 0.0;
-            for b in 0..B {
-                if self.keep[b] && (least == usize::MAX || violation[b] < least_v) {
-                    least = b;
-                    least_v = violation[b];
-                }
-            }
-            if least == usize::MAX {
-                *out = [0.0; N];
-                return IkStatus::Singular;
-            }
-            (least, IkStatus::OutsideLimits)
-        };
-        for i in 0..N {
-            out[i] = self.q[i * B + b];
-        }
-        status
-    }
 }
 
 /// Builds a branch from D-H angles: q = sign * (theta - offset), wrapped, shifted by 2 pi into range if that helps.
@@ -476,6 +410,20 @@ pub enum IkStatus {
     NonFinite = 4,
     /// The target matrix is not a rigid transform; the output row is zeros.
     NotRigid = 5,
+}
+
+impl IkStatus {
+    /// The status of a code written by a batch kernel (codes above 5 never occur; they map to `NotRigid`).
+    pub(crate) fn from_code(c: u8) -> IkStatus {
+        match c {
+            0 => IkStatus::Ok,
+            1 => IkStatus::OutsideLimits,
+            2 => IkStatus::Unreachable,
+            3 => IkStatus::Singular,
+            4 => IkStatus::NonFinite,
+            _ => IkStatus::NotRigid,
+        }
+    }
 }
 
 /// Why a raw solve failed, before names are attached (no allocation; the batched API maps it to [`IkStatus`]).

@@ -14,13 +14,15 @@
 use nalgebra::IsometryMatrix3;
 
 use crate::dh_chain::DhChain;
+use crate::leg_batch::Refs;
 use crate::error::KinError;
-use crate::fast_math::atan2_array;
+use crate::fast_math::atan2_1div_array;
+use crate::real::Real;
 use crate::ik_solutions::{
     BranchLanes, IkStatus, JointMap, LaneMaps, LegSolutions, RawFail, batch_row, lanes_from_theta,
     pick_nearest,
 };
-use crate::pose::{RawPose, compose};
+use crate::pose::RawPose;
 
 /// A target pose as the caller gave it (checked inside the solver's AVX2 build).
 #[derive(Clone, Copy)]
@@ -50,13 +52,26 @@ pub struct LegIk {
     a4: f64,
     /// Tibia D-H length a5 [m].
     a5: f64,
+    /// l1 + l2, |l1 - l2| [m], their squares [m^2], and 1 / (4 l1 l2) [1/m^2] (l = |a4|, |a5|).
+    sum: f64,
+    diff: f64,
+    sum2: f64,
+    diff2: f64,
+    inv_4l1l2: f64,
+    /// Squared distances beyond which the target is unreachable: (sum + tol)^2, (diff - tol)^2 (or -1) [m^2].
+    far2: f64,
+    near2: f64,
     s2: f64,
     s3: f64,
     s6: f64,
+    /// Per-joint D-H to servo conversion and limits.
+    pub(crate) maps: [JointMap; 6],
     /// The joint maps broadcast to the 8 branches x 6 joints of one solve.
     lanes: LaneMaps<48>,
     /// Whether the CPU has AVX2 and FMA (then the solver runs a build of the same code using them).
     avx2_fma: bool,
+    /// Whether the CPU has AVX-512 (F, DQ, VL) besides: then the batch kernel runs a build using them.
+    avx512: bool,
 }
 
 impl LegIk {
@@ -91,7 +106,20 @@ impl LegIk {
             });
         }
         let maps = [0, 1, 2, 3, 4, 5].map(|k| JointMap::of(&j[k]));
+        let (l1, l2) = (j[3].a.abs(), j[4].a.abs());
+        let (sum, diff) = (l1 + l2, (l1 - l2).abs());
         Ok(LegIk {
+            sum,
+            diff,
+            sum2: sum * sum,
+            diff2: diff * diff,
+            inv_4l1l2: 1.0 / (4.0 * l1 * l2),
+            far2: (sum + REACH_TOLERANCE) * (sum + REACH_TOLERANCE),
+            near2: if diff > REACH_TOLERANCE {
+                (diff - REACH_TOLERANCE) * (diff - REACH_TOLERANCE)
+            } else {
+                -1.0
+            },
             chain: chain.clone(),
             base_from_chest: inverse_raw(chain.base()),
             base_is_translation: *chain.base().rotation.matrix() == nalgebra::Matrix3::identity(),
@@ -101,8 +129,10 @@ impl LegIk {
             s2,
             s3,
             s6,
+            maps,
             lanes: LaneMaps::new(&maps),
             avx2_fma: detect_avx2_fma(),
+            avx512: detect_avx512(),
         })
     }
 
@@ -182,39 +212,20 @@ impl LegIk {
         status: &mut [IkStatus],
     ) -> Result<(), KinError> {
         check_batch(targets.len(), out.len(), status.len())?;
-        #[cfg(target_arch = "x86_64")]
-        if self.avx2_fma {
-            // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
-            unsafe { self.batch_rows_avx2(targets, q_ref, out, status) };
-            return Ok(());
+        // IkStatus is a repr(u8) enum: the kernel writes its codes as bytes
+        let mut codes = [0u8; 256];
+        for ((t, o), s) in targets
+            .chunks(256)
+            .zip(out.chunks_mut(256))
+            .zip(status.chunks_mut(256))
+        {
+            let c = &mut codes[..s.len()];
+            self.dispatch_blocks(t.as_flattened(), Refs::One(q_ref), o.as_flattened_mut(), c);
+            for (si, ci) in s.iter_mut().zip(c.iter()) {
+                *si = IkStatus::from_code(*ci);
+            }
         }
-        self.batch_rows_impl(targets, q_ref, out, status);
         Ok(())
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn batch_rows_avx2(
-        &self,
-        targets: &[[f64; 16]],
-        q_ref: &[f64; 6],
-        out: &mut [[f64; 6]],
-        status: &mut [IkStatus],
-    ) {
-        self.batch_rows_impl(targets, q_ref, out, status)
-    }
-
-    #[inline(always)]
-    fn batch_rows_impl(
-        &self,
-        targets: &[[f64; 16]],
-        q_ref: &[f64; 6],
-        out: &mut [[f64; 6]],
-        status: &mut [IkStatus],
-    ) {
-        for ((t, o), s) in targets.iter().zip(out.iter_mut()).zip(status.iter_mut()) {
-            *s = self.batch_row_impl(t, q_ref, o);
-        }
     }
 
     /// Batched over isometries, as [`LegIk::solve_batch_rowmajor`].
@@ -247,74 +258,67 @@ impl LegIk {
         out: &mut [f64],
         status: &mut [u8],
     ) -> Result<(), KinError> {
-        let n = status.len();
-        if targets.len() != 16 * n {
-            return Err(KinError::BadLength {
-                what: "targets (N*16)",
-                expected: 16 * n,
-                got: targets.len(),
-            });
-        }
-        if out.len() != 6 * n {
-            return Err(KinError::BadLength {
-                what: "out (N*6)",
-                expected: 6 * n,
-                got: out.len(),
-            });
-        }
-        #[cfg(target_arch = "x86_64")]
-        if self.avx2_fma {
-            // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
-            unsafe { self.batch_flat_avx2(targets, q_ref, out, status) };
-            return Ok(());
-        }
-        self.batch_flat_impl(targets, q_ref, out, status);
+        check_flat(targets.len(), out.len(), status.len())?;
+        self.dispatch_blocks(targets, Refs::One(q_ref), out, status);
         Ok(())
+    }
+
+    /// Batched as [`LegIk::solve_batch_flat`], with a reference configuration per row: `q_refs` is (N, 6).
+    pub fn solve_batch_flat_refs(
+        &self,
+        targets: &[f64],
+        q_refs: &[f64],
+        out: &mut [f64],
+        status: &mut [u8],
+    ) -> Result<(), KinError> {
+        let n = status.len();
+        check_flat(targets.len(), out.len(), n)?;
+        if q_refs.len() != 6 * n {
+            return Err(KinError::BadLength {
+                what: "q_refs (N*6)",
+                expected: 6 * n,
+                got: q_refs.len(),
+            });
+        }
+        self.dispatch_blocks(targets, Refs::PerRow(q_refs), out, status);
+        Ok(())
+    }
+
+    /// The batch kernel in the best build the CPU runs.
+    fn dispatch_blocks(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if self.avx2_fma && self.avx512 {
+                // SAFETY: `avx512` is true only if the running CPU supports AVX-512 F/DQ/VL, AVX2 and FMA.
+                return unsafe { self.blocks_avx512(targets, refs, out, status) };
+            }
+            if self.avx2_fma {
+                // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
+                return unsafe { self.blocks_avx2(targets, refs, out, status) };
+            }
+        }
+        self.batch_blocks(targets, refs, out, status)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+    fn blocks_avx512(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
+        self.batch_blocks(targets, refs, out, status)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn batch_flat_avx2(
-        &self,
-        targets: &[f64],
-        q_ref: &[f64; 6],
-        out: &mut [f64],
-        status: &mut [u8],
-    ) {
-        self.batch_flat_impl(targets, q_ref, out, status)
+    fn blocks_avx2(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
+        self.batch_blocks(targets, refs, out, status)
     }
 
-    /// The batch loop: each row is checked, solved and reduced to its nearest branch straight from the
-    /// branch lanes (no [`LegSolutions`] is built).
-    #[inline(always)]
-    fn batch_flat_impl(
-        &self,
-        targets: &[f64],
-        q_ref: &[f64; 6],
-        out: &mut [f64],
-        status: &mut [u8],
-    ) {
-        let rows = targets.as_chunks::<16>().0;
-        let outs = out.as_chunks_mut::<6>().0;
-        for ((t, o), s) in rows.iter().zip(outs.iter_mut()).zip(status.iter_mut()) {
-            *s = self.batch_row_impl(t, q_ref, o) as u8;
-        }
+    /// Whether any joint's range reaches +-pi (see `LaneMaps::shift`).
+    pub(crate) fn lanes_shift(&self) -> bool {
+        self.lanes.shift()
     }
-
-    /// One batch row: status and output exactly as [`batch_row`] gives them for [`LegIk::solve_rowmajor`].
-    #[inline(always)]
-    fn batch_row_impl(&self, t: &[f64; 16], q_ref: &[f64; 6], o: &mut [f64; 6]) -> IkStatus {
-        let mut lanes = LegLanes::EMPTY;
-        match RawPose::from_rowmajor(t)
-            .map_err(RawFail::from)
-            .and_then(|t| self.solve_lanes_impl(&t, &mut lanes))
-        {
-            Ok(()) => lanes.nearest_row(q_ref, o),
-            Err(e) => {
-                *o = [0.0; 6];
-                e.status()
-            }
-        }
+    /// Whether D-H angles wrap in one step (see `LaneMaps::short_wrap`).
+    pub(crate) fn lanes_short_wrap(&self) -> bool {
+        self.lanes.short_wrap()
     }
 
     /// [`LegIk::solve_batch_flat`] split over `threads` OS threads (feature `parallel`).
@@ -369,6 +373,125 @@ impl LegIk {
             .map(|()| lanes.solutions())
     }
 
+    /// The closed form up to the angles, generic over a scalar or a block of lanes (one target per lane): the
+    /// target `chest_from_sole` (rotation rows `r`, translation `p`) to the 8 distinct atan2 results and the
+    /// failure flags. Nothing branches on the data, so every lane of a block computes what the scalar build
+    /// computes for it, bit for bit.
+    #[inline(always)]
+    pub(crate) fn front<T: Real>(&self, r: &[[T; 3]; 3], p: &[T; 3]) -> LegFront<T> {
+        let c = T::splat;
+        // m = base_from_chest * chest_from_sole * tool_inv (the chain base is a pure translation on the
+        // MRL-HSL legs: then only its offset is added)
+        let b = &self.base_from_chest;
+        let mut rb = *r;
+        let mut pb = *p;
+        if self.base_is_translation {
+            for i in 0..3 {
+                pb[i] = p[i] + c(b.p[i]);
+            }
+        } else {
+            for i in 0..3 {
+                for j in 0..3 {
+                    rb[i][j] =
+                        c(b.r[i][0]) * r[0][j] + c(b.r[i][1]) * r[1][j] + c(b.r[i][2]) * r[2][j];
+                }
+                pb[i] = c(b.r[i][0]) * p[0] + c(b.r[i][1]) * p[1] + c(b.r[i][2]) * p[2] + c(b.p[i]);
+            }
+        }
+        let t = &self.tool_inv;
+        let mut r = rb;
+        let mut p = pb;
+        for i in 0..3 {
+            for j in 0..3 {
+                r[i][j] = rb[i][0] * c(t.r[0][j]) + rb[i][1] * c(t.r[1][j]) + rb[i][2] * c(t.r[2][j]);
+            }
+            p[i] = rb[i][0] * c(t.p[0]) + rb[i][1] * c(t.p[1]) + rb[i][2] * c(t.p[2]) + pb[i];
+        }
+        // The hip centre in the ankle-roll frame 6, and its squared distance to the ankle.
+        let hx = -(r[0][0] * p[0] + r[1][0] * p[1] + r[2][0] * p[2]);
+        let hy = -(r[0][1] * p[0] + r[1][1] * p[1] + r[2][1] * p[2]);
+        let hz = -(r[0][2] * p[0] + r[1][2] * p[1] + r[2][2] * p[2]);
+        let d2 = hx * hx + hy * hy + hz * hz;
+        // NaN from an overflowed product, or an infinite square
+        let overflow = d2.is_nan() | d2.gt(c(f64::MAX));
+        let far = d2.gt(c(self.far2));
+        let near = d2.lt(c(self.near2));
+        let rho2 = hx * hx + hy * hy;
+        let singular = rho2.lt(c(SINGULAR_TOLERANCE * SINGULAR_TOLERANCE));
+        // Knee, law of cosines with the squared distance clamped into the reachable band (the reach tolerance):
+        // sin and cos of the thigh-tibia angle from (l1 + l2)^2 - d^2 and d^2 - (l1 - l2)^2, whose sum is the
+        // constant 4 l1 l2.
+        let d2c = d2.max_sel(c(self.diff2)).min_sel(c(self.sum2));
+        let aa = c(self.sum2) - d2c;
+        let bb = d2c - c(self.diff2);
+        let sphi = c(2.0 * self.inv_4l1l2) * (aa * bb).sqrt();
+        let cphi = (bb - aa) * c(self.inv_4l1l2);
+        let (s4p, c4) = if self.a4 * self.a5 > 0.0 {
+            (sphi, cphi)
+        } else {
+            (sphi, -cphi)
+        };
+        // Ankle roll, two branches differing by pi: cos/sin of branch a.
+        let rho = rho2.sqrt();
+        let inv_rho = c(1.0) / rho;
+        let (c6a, s6a) = (hx * inv_rho, -hy * inv_rho);
+        let h5y = -c(self.s6) * hz;
+        let (s2, s3, s6) = (c(self.s2), c(self.s3), c(self.s6));
+        // The hip yaw and roll axes (third column of R03) do not depend on the knee sign.
+        let q2 = [s6 * s6a, s6 * c6a, c(0.0)];
+        let n02 = dot(&r[0], &q2);
+        let n12 = dot(&r[1], &q2);
+        let n22 = dot(&r[2], &q2);
+        let sn2 = n02 * n02 + n12 * n12;
+        let sn = sn2.sqrt();
+        let hip_ok = sn2.ge(c(SINGULAR_TOLERANCE * SINGULAR_TOLERANCE));
+        let wx = -c(self.a4) * c4 - c(self.a5);
+        // The hip pitch arguments scale with |(cr, dt)| (about d^2 >= rho^2); 1 / rho^2 keeps them within the
+        // range of the one-division atan2 (the angle does not depend on the scale).
+        let k2 = inv_rho * inv_rho;
+        // Per knee sign: the ankle pitch and hip pitch atan2 arguments, and whether the solve is regular.
+        macro_rules! knee {
+            ($ks:expr) => {{
+            let s4 = c($ks) * s4p;
+            let wy = c(self.a4) * s4;
+            // the planar ankle pitch: the hip in frame 5 against the thigh-tibia triangle (unnormalised)
+            let cr = rho * wy - h5y * wx;
+            let dt = rho * wx + h5y * wy;
+            let ok = (cr * cr + dt * dt).ge(c(1e-36));
+            // cos and sin of knee + ankle pitch, times |(cr, dt)|
+            let c45 = (c4 * dt - s4 * cr) * k2;
+            let s45 = (s4 * dt + c4 * cr) * k2;
+            let q0 = [c45 * c6a, -c45 * s6a, s6 * s45];
+            let q1 = [s45 * c6a, -s45 * s6a, -s6 * c45];
+            let n20 = dot(&r[2], &q0);
+            let n21 = dot(&r[2], &q1);
+            (cr, dt, -s2 * n21, s2 * n20, ok)
+            }};
+        }
+        let (cr0, dt0, py0, px0, ok0) = knee!(1.0);
+        let (cr1, dt1, py1, px1, ok1) = knee!(-1.0);
+        let valid = [hip_ok & ok0, hip_ok & ok1];
+        // atan2 arguments: [0] knee, [1] ankle roll a, [2 + k] ankle pitch, [4] hip yaw, [5] hip roll,
+        // [6 + k] hip pitch, for knee sign k = 0 (+), 1 (-).
+        let ys = [s4p, -hy, cr0, cr1, s3 * n12, sn, py0, py1];
+        let xs = [c4, hx, dt0, dt1, s3 * n02, -(s2 * s3) * n22, px0, px1];
+        let ang = atan2_1div_array(&ys, &xs);
+        LegFront {
+            th4p: ang[0],
+            th6a: ang[1],
+            t5: [ang[2], ang[3]],
+            t1: ang[4],
+            t2: ang[5],
+            t3: [ang[6], ang[7]],
+            valid,
+            overflow,
+            far,
+            near,
+            singular,
+            d2,
+        }
+    }
+
     /// The closed form proper: every branch as lanes, into `out`.
     #[inline(always)]
     fn solve_lanes_impl(
@@ -376,148 +499,40 @@ impl LegIk {
         chest_from_sole: &RawPose,
         out: &mut LegLanes,
     ) -> Result<(), RawFail> {
-        // (the chain base is a pure translation on the MRL-HSL legs: then only its offset is added)
-        let base = if self.base_is_translation {
-            let (t, b) = (chest_from_sole, &self.base_from_chest.p);
-            RawPose {
-                r: t.r,
-                p: [t.p[0] + b[0], t.p[1] + b[1], t.p[2] + b[2]],
-            }
-        } else {
-            compose(&self.base_from_chest, chest_from_sole)
-        };
-        let m = compose(&base, &self.tool_inv);
-        let (r, p) = (&m.r, &m.p);
-        // The hip centre in the ankle-roll frame 6.
-        let hx = -(r[0][0] * p[0] + r[1][0] * p[1] + r[2][0] * p[2]);
-        let hy = -(r[0][1] * p[0] + r[1][1] * p[1] + r[2][1] * p[2]);
-        let hz = -(r[0][2] * p[0] + r[1][2] * p[1] + r[2][2] * p[2]);
-        let d = (hx * hx + hy * hy + hz * hz).sqrt();
-        if !d.is_finite() {
+        let f = self.front::<f64>(&chest_from_sole.r, &chest_from_sole.p);
+        if f.overflow {
             return Err(OVERFLOW);
         }
-        let (l1, l2) = (self.a4.abs(), self.a5.abs());
-        let (sum, diff) = (l1 + l2, (l1 - l2).abs());
-        if d > sum + REACH_TOLERANCE {
+        if f.far {
             return Err(RawFail::Unreachable {
                 which: "hip-ankle distance > thigh + tibia",
-                by: d - sum,
+                by: f.d2.sqrt() - self.sum,
             });
         }
-        if d < diff - REACH_TOLERANCE {
+        if f.near {
             return Err(RawFail::Unreachable {
                 which: "hip-ankle distance < |thigh - tibia|",
-                by: diff - d,
+                by: self.diff - f.d2.sqrt(),
             });
         }
-        let rho = (hx * hx + hy * hy).sqrt();
-        if rho < SINGULAR_TOLERANCE {
+        if f.singular {
             return Err(RawFail::Singular(
                 "hip centre on the ankle roll axis: ankle roll undetermined",
             ));
         }
-        // Knee, half-angle form.
-        let aa = ((sum - d) * (sum + d)).max(0.0);
-        let bb = ((d - diff) * (d + diff)).max(0.0);
-        let (a, b) = (aa.sqrt(), bb.sqrt());
-        let den = aa + bb;
-        let (sphi, cphi) = (2.0 * a * b / den, (bb - aa) / den);
-        let kpos = self.a4 * self.a5 > 0.0;
-        let (s4p, c4) = if kpos { (sphi, cphi) } else { (sphi, -cphi) };
-        // Ankle roll, two branches differing by pi: cos/sin of branch a.
-        let (c6a, s6a) = (hx / rho, -hy / rho);
-        let h5y = -self.s6 * hz;
-        let (s2, s3, s6) = (self.s2, self.s3, self.s6);
-        let dot = |u: &[f64; 3], v: &[f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
-
-        // Phase 1: every atan2 argument, algebraically (no angle is needed to compute another one).
-        // Only the two combos with roll branch a are solved; flipping the roll branch (ux, c6, s6 -> -ux, -c6,
-        // -s6) together with the knee sign (s4 -> -s4) reflects the planar ankle triangle, so that the ankle
-        // pitch becomes -th5 - pi, c45 -> -c45, s45 -> s45, and the hip columns q0, q1, q2 -> q0, -q1, -q2:
-        // the hip Euler arguments change sign pairwise, i.e. (th1, th2, th3) -> (th1 + pi, pi - th2, -th3).
-        // ys/xs[0] knee angle phi, [1] ankle roll a, then per knee sign c (+, -): [2 + c] ankle pitch,
-        // [4 + 3c ..] hip yaw, hip roll, hip pitch.
-        let mut ys = [0.0; 10];
-        let mut xs = [1.0; 10];
-        ys[0] = a;
-        xs[0] = b;
-        ys[1] = -hy;
-        xs[1] = hx;
-        let mut valid = [false; 2];
-        let (ux, c6, s6_) = (rho, c6a, s6a);
-        for (ci, ks) in [1.0, -1.0].into_iter().enumerate() {
-            let s4 = ks * s4p;
-            let wx = -self.a4 * c4 - self.a5;
-            let wy = self.a4 * s4;
-            let cr = ux * wy - h5y * wx;
-            let dt = ux * wx + h5y * wy;
-            let n = (cr * cr + dt * dt).sqrt();
-            ys[2 + ci] = cr;
-            xs[2 + ci] = dt;
-            let (c5, s5) = (dt / n, cr / n);
-            let c45 = c4 * c5 - s4 * s5;
-            let s45 = s4 * c5 + c4 * s5;
-            let q0 = [c45 * c6, -c45 * s6_, s6 * s45];
-            let q1 = [s45 * c6, -s45 * s6_, -s6 * c45];
-            let q2 = [s6 * s6_, s6 * c6, 0.0];
-            let n02 = dot(&r[0], &q2);
-            let n12 = dot(&r[1], &q2);
-            let n22 = dot(&r[2], &q2);
-            let n20 = dot(&r[2], &q0);
-            let n21 = dot(&r[2], &q1);
-            let sn = (n02 * n02 + n12 * n12).sqrt();
-            valid[ci] = n >= SINGULAR_TOLERANCE * SINGULAR_TOLERANCE && sn >= SINGULAR_TOLERANCE;
-            let k = 4 + 3 * ci;
-            ys[k] = s3 * n12;
-            xs[k] = s3 * n02;
-            ys[k + 1] = sn;
-            xs[k + 1] = -s2 * s3 * n22;
-            ys[k + 2] = -s2 * n21;
-            xs[k + 2] = s2 * n20;
-        }
-        // Phase 2: all 10 atan2 at once (vectorised).
-        let ang = atan2_array(&ys, &xs);
-        // Phase 3: assemble the 8 branches; combo order (knee +, roll a), (knee +, roll b), (knee -, roll a),
-        // (knee -, roll b), the roll-b combos reflected from the roll-a combo of the other knee sign.
-        let pi = std::f64::consts::PI;
-        let phi = 2.0 * ang[0];
-        let th4p = if kpos { phi } else { pi - phi };
-        let th6a = ang[1];
+        // Assemble the 8 branches; combo order (knee +, roll a), (knee +, roll b), (knee -, roll a),
+        // (knee -, roll b). Flipping the roll branch (c6, s6 -> -c6, -s6) together with the knee sign reflects
+        // the planar ankle triangle: the ankle pitch becomes -th5 - pi and the hip Euler set (th1, th2, th3)
+        // becomes (th1 + pi, pi - th2, -th3), so the roll-b combos come from the roll-a solve of the other knee
+        // sign. Each combo has two hip Euler sets, (th1, th2, th3) and (th1 + pi, -th2, th3 + pi).
         let mut theta = [0.0; 48];
         let mut keep = [false; 8];
-        for ci in 0..4 {
-            let th4 = if ci < 2 { th4p } else { -th4p };
-            let flip = ci % 2 == 1;
-            // the solved combo this one is (or is reflected from)
-            let src = if flip { 1 - ci / 2 } else { ci / 2 };
-            let th6 = if flip { th6a + pi } else { th6a };
-            let k = 4 + 3 * src;
-            let (t5, t1, t2, t3) = (ang[2 + src], ang[k], ang[k + 1], ang[k + 2]);
-            // (th1, th2, th3) and its second Euler set (th1 + pi, -th2, th3 + pi); every angle kept within
-            // [-2 pi, 2 pi] (the flipped second yaw t1 + 2 pi is written t1), which the lane wrap relies on
-            let (th1, th2, th3, th5, th1b) = if flip {
-                (t1 + pi, pi - t2, -t3, -t5 - pi, t1)
-            } else {
-                (t1, t2, t3, t5, t1 + pi)
-            };
-            // joint-major lanes: joint j of branch b at j * 8 + b
-            let (b0, b1) = (2 * ci, 2 * ci + 1);
-            for (j, (v0, v1)) in [
-                (th1, th1b),
-                (th2, -th2),
-                (th3, th3 + pi),
-                (th4, th4),
-                (th5, th5),
-                (th6, th6),
-            ]
-            .into_iter()
-            .enumerate()
-            {
-                theta[8 * j + b0] = v0;
-                theta[8 * j + b1] = v1;
+        for b in 0..8 {
+            let t = f.branch(b);
+            for j in 0..6 {
+                theta[8 * j + b] = t[j];
             }
-            keep[2 * ci] = valid[src];
-            keep[2 * ci + 1] = valid[src];
+            keep[b] = f.valid[LegFront::<f64>::SRC[b]];
         }
         lanes_from_theta(&theta, &self.lanes, &keep, out);
         if !out.any() {
@@ -526,6 +541,64 @@ impl LegIk {
             ));
         }
         Ok(())
+    }
+}
+
+/// `u . v`.
+#[inline(always)]
+fn dot<T: Real>(u: &[T; 3], v: &[T; 3]) -> T {
+    u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+}
+
+/// The closed form of a leg solve up to its angles (see [`LegIk::front`]).
+pub(crate) struct LegFront<T: Real> {
+    /// Knee D-H angle of the knee-plus branches [rad].
+    pub th4p: T,
+    /// Ankle roll of roll branch a [rad].
+    pub th6a: T,
+    /// Ankle pitch of knee sign +, - (roll a) [rad].
+    pub t5: [T; 2],
+    /// Hip yaw, hip roll of the first Euler set [rad].
+    pub t1: T,
+    pub t2: T,
+    /// Hip pitch of the first Euler set, knee sign +, - [rad].
+    pub t3: [T; 2],
+    /// Whether the solve of knee sign +, - is regular.
+    pub valid: [T::Mask; 2],
+    /// Failures, in the order they are reported: overflow, too far, too near, ankle roll singular.
+    pub overflow: T::Mask,
+    pub far: T::Mask,
+    pub near: T::Mask,
+    pub singular: T::Mask,
+    /// Squared hip-ankle distance [m^2].
+    pub d2: T,
+}
+
+impl<T: Real> LegFront<T> {
+    /// Which solve (knee sign of the roll-a solve) each branch comes from.
+    pub const SRC: [usize; 8] = [0, 0, 1, 1, 1, 1, 0, 0];
+
+    /// The D-H angles of branch `b` (0..8): combo `b / 2` = (knee +, roll a), (knee +, roll b),
+    /// (knee -, roll a), (knee -, roll b); Euler set `b % 2`. Every angle within [-2 pi, 2 pi].
+    #[inline(always)]
+    pub fn branch(&self, b: usize) -> [T; 6] {
+        let pi = T::splat(std::f64::consts::PI);
+        let ci = b / 2;
+        let flip = ci % 2 == 1;
+        let src = Self::SRC[b];
+        let th4 = if ci < 2 { self.th4p } else { -self.th4p };
+        let (t5, t1, t2, t3) = (self.t5[src], self.t1, self.t2, self.t3[src]);
+        // (the flipped second yaw t1 + 2 pi is written t1)
+        let (th1, th2, th3, th5, th6, th1b) = if flip {
+            (t1 + pi, pi - t2, -t3, -t5 - pi, self.th6a + pi, t1)
+        } else {
+            (t1, t2, t3, t5, self.th6a, t1 + pi)
+        };
+        if b % 2 == 0 {
+            [th1, th2, th3, th4, th5, th6]
+        } else {
+            [th1b, -th2, th3 + pi, th4, th5, th6]
+        }
     }
 }
 
@@ -549,6 +622,41 @@ pub(crate) const OVERFLOW: RawFail = RawFail::Unreachable {
     which: "target position overflows f64 arithmetic",
     by: f64::MAX,
 };
+
+fn check_flat(targets: usize, out: usize, n: usize) -> Result<(), KinError> {
+    if targets != 16 * n {
+        return Err(KinError::BadLength {
+            what: "targets (N*16)",
+            expected: 16 * n,
+            got: targets,
+        });
+    }
+    if out != 6 * n {
+        return Err(KinError::BadLength {
+            what: "out (N*6)",
+            expected: 6 * n,
+            got: out,
+        });
+    }
+    Ok(())
+}
+
+/// Whether the running CPU supports AVX-512 F, DQ and VL besides AVX2 and FMA (and `HSL_KIN_PORTABLE` is not
+/// set). `HSL_KIN_NO_AVX512=1` disables it alone (to compare builds).
+pub(crate) fn detect_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        detect_avx2_fma()
+            && std::env::var_os("HSL_KIN_NO_AVX512").is_none()
+            && std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512dq")
+            && std::is_x86_feature_detected!("avx512vl")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
 
 pub(crate) fn check_batch(n: usize, out: usize, status: usize) -> Result<(), KinError> {
     if out != n {
@@ -652,18 +760,22 @@ mod tests {
         assert!(shifted > 100);
     }
 
-    /// The batch kernel (nearest branch picked straight from the lanes) writes exactly, bit for bit, what the
-    /// reference path writes: `batch_row` over the full `LegSolutions` of each row, for 10^5 targets mixing
-    /// reachable, out-of-limit, unreachable, non-rigid and non-finite ones, in both builds.
+    /// The batch kernel (8 rows per block, one per SIMD lane) writes exactly, bit for bit, what the reference
+    /// path writes: `batch_row` over the full `LegSolutions` of each row's per-target solve, for 10^5 targets
+    /// mixing reachable, out-of-limit, unreachable, non-rigid and non-finite ones (and a partial last block), in
+    /// the AVX-512, AVX2 and portable builds, with one reference and with one per row.
     #[test]
     fn batch_kernel_equals_the_reference_path() {
         let model = RobotModel::builtin().unwrap();
         let chain = model.chain(ChainId::LLeg);
         let fast = LegIk::new(chain).unwrap();
+        let mut avx2 = fast.clone();
+        avx2.avx512 = false;
         let mut portable = fast.clone();
         portable.avx2_fma = false;
+        portable.avx512 = false;
         let mut rng = ChaCha8Rng::seed_from_u64(99);
-        let n = 100_000;
+        let n = 100_003;
         let mut flat = Vec::with_capacity(16 * n);
         for k in 0..n {
             let q: Vec<f64> = chain
@@ -686,18 +798,37 @@ mod tests {
             [0.1, 0.0, -0.4, 0.8, -0.4, 0.0],
             [0.1, 4.0, -0.4, 0.8, -7.0, 0.0],
         ];
-        for (ik, q_ref) in [(&fast, &refs[0]), (&portable, &refs[0]), (&fast, &refs[1])] {
+        // per-row references: random, some outside [-pi, pi]
+        let per_row: Vec<f64> = (0..6 * n).map(|_| rng.random_range(-4.0..4.0)).collect();
+        let row_ref = |k: usize, which: Option<usize>| -> [f64; 6] {
+            match which {
+                Some(i) => refs[i],
+                None => per_row[6 * k..6 * k + 6].try_into().unwrap(),
+            }
+        };
+        for (ik, which) in [
+            (&fast, Some(0)),
+            (&avx2, Some(0)),
+            (&portable, Some(0)),
+            (&fast, Some(1)),
+            (&portable, Some(1)),
+            (&fast, None),
+            (&portable, None),
+        ] {
             let mut out = vec![0.0; 6 * n];
             let mut st = vec![0u8; n];
-            ik.solve_batch_flat(&flat, q_ref, &mut out, &mut st)
-                .unwrap();
+            match which {
+                Some(i) => ik.solve_batch_flat(&flat, &refs[i], &mut out, &mut st),
+                None => ik.solve_batch_flat_refs(&flat, &per_row, &mut out, &mut st),
+            }
+            .unwrap();
             for k in 0..n {
                 let t: &[f64; 16] = flat[16 * k..16 * k + 16].try_into().unwrap();
                 let r = RawPose::from_rowmajor(t)
                     .map_err(RawFail::from)
                     .and_then(|t| ik.solve_raw(&t));
                 let mut want = [0.0; 6];
-                let ws = batch_row(r, q_ref, &mut want) as u8;
+                let ws = batch_row(r, &row_ref(k, which), &mut want) as u8;
                 assert_eq!(st[k], ws, "row {k}");
                 for i in 0..6 {
                     assert_eq!(out[6 * k + i].to_bits(), want[i].to_bits(), "row {k}");

@@ -69,8 +69,10 @@ pub mod fast_math;
 mod frame;
 mod head_ik;
 mod ik_solutions;
+mod leg_batch;
 mod leg_ik;
 mod pose;
+mod real;
 mod robot_model;
 mod structure;
 

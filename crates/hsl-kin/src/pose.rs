@@ -113,20 +113,6 @@ impl RawPose {
     }
 }
 
-/// `a * b`.
-#[inline(always)]
-pub(crate) fn compose(a: &RawPose, b: &RawPose) -> RawPose {
-    let mut r = [[0.0; 3]; 3];
-    let mut p = [0.0; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            r[i][j] = a.r[i][0] * b.r[0][j] + a.r[i][1] * b.r[1][j] + a.r[i][2] * b.r[2][j];
-        }
-        p[i] = a.r[i][0] * b.p[0] + a.r[i][1] * b.p[1] + a.r[i][2] * b.p[2] + a.p[i];
-    }
-    RawPose { r, p }
-}
-
 /// The raw form of an isometry (no checks).
 pub(crate) fn raw_of(t: &IsometryMatrix3<f64>) -> RawPose {
     let m = t.rotation.matrix();

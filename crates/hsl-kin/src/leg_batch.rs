@@ -1,0 +1,350 @@
+//! The batched leg IK kernel: `W` targets per block, one target per SIMD lane.
+//!
+//! Every step of the per-target solve (input check, closed form, all 8 branches, joint limits, nearest-branch
+//! choice) runs on blocks of `W` rows in lock step, through the same generic code as the per-target solver
+//! ([`LegIk::front`], [`LegFront::branch`]), so each row's output is bit for bit what
+//! [`crate::ik_solutions::batch_row`] writes for the per-target solve of that row (tested in `leg_ik`).
+
+use std::f64::consts::{PI, TAU};
+
+use crate::ik_solutions::{IkStatus, JointMap};
+use crate::leg_ik::{LegFront, LegIk};
+use crate::pose::ROTATION_TOLERANCE;
+use crate::real::{Lanes, Real, build};
+
+/// Rows per block: 8 f64 lanes, one AVX-512 register (two AVX2 registers).
+pub(crate) const W: usize = 16;
+type V = Lanes<W>;
+
+/// The branch-choice reference of a batch: one for every row, or one per row (N x 6, row-major).
+#[derive(Clone, Copy)]
+pub(crate) enum Refs<'a> {
+    One(&'a [f64; 6]),
+    PerRow(&'a [f64]),
+}
+
+impl LegIk {
+    /// Solves `status.len()` rows: targets (N, 16) row-major, out (N, 6), status (N,). Lengths are checked by
+    /// the caller.
+    #[inline(always)]
+    pub(crate) fn batch_blocks(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
+        let n = status.len();
+        let mut row = 0;
+        let mut buf = [0.0; 16 * W];
+        let mut rbuf = [0.0; 6 * W];
+        while row < n {
+            let k = (n - row).min(W);
+            // a partial last block repeats its first row in the unused lanes (their results are dropped)
+            let rows: &[f64; 16 * W] = if k == W {
+                targets[16 * row..16 * (row + W)].try_into().unwrap()
+            } else {
+                for l in 0..W {
+                    let src = row + if l < k { l } else { 0 };
+                    buf[16 * l..16 * l + 16].copy_from_slice(&targets[16 * src..16 * src + 16]);
+                }
+                &buf
+            };
+            let m: [V; 16] = build(|i| Lanes(build(|l| rows[16 * l + i])));
+            let (r_ref, short_ref) = match refs {
+                Refs::One(q) => (build(|j| V::splat(q[j])), q.iter().all(|v| v.abs() <= PI)),
+                Refs::PerRow(q) => {
+                    let qs: &[f64; 6 * W] = if k == W {
+                        q[6 * row..6 * (row + W)].try_into().unwrap()
+                    } else {
+                        for l in 0..W {
+                            let src = row + if l < k { l } else { 0 };
+                            rbuf[6 * l..6 * l + 6].copy_from_slice(&q[6 * src..6 * src + 6]);
+                        }
+                        &rbuf
+                    };
+                    let r: [V; 6] = build(|j| Lanes(build(|l| qs[6 * l + j])));
+                    (r, qs.iter().all(|v| v.abs() <= PI))
+                }
+            };
+            let (q, st) = self.block(&m, &r_ref, short_ref);
+            if k == W {
+                let o: &mut [f64; 6 * W] = (&mut out[6 * row..6 * (row + W)]).try_into().unwrap();
+                for l in 0..W {
+                    for j in 0..6 {
+                        o[6 * l + j] = q[j].0[l];
+                    }
+                }
+            } else {
+                for l in 0..k {
+                    for j in 0..6 {
+                        out[6 * (row + l) + j] = q[j].0[l];
+                    }
+                }
+            }
+            status[row..row + k].copy_from_slice(&st[..k]);
+            row += k;
+        }
+    }
+
+    /// One block: the nearest-branch rows and their status codes.
+    #[inline(always)]
+    fn block(&self, m: &[V; 16], q_ref: &[V; 6], short_ref: bool) -> ([V; 6], [u8; W]) {
+        let c = V::splat;
+        // Input check, as `RawPose::from_rowmajor` does it: finiteness, then rigidity.
+        let mut z = c(0.0);
+        for v in m {
+            z = z + *v * c(0.0);
+        }
+        let non_finite = z.is_nan();
+        let bottom = m[12]
+            .abs()
+            .max_sel(m[13].abs())
+            .max_sel(m[14].abs())
+            .max_sel((m[15] - c(1.0)).abs());
+        let r = [[m[0], m[1], m[2]], [m[4], m[5], m[6]], [m[8], m[9], m[10]]];
+        let p = [m[3], m[7], m[11]];
+        let a = [r[0][0], r[1][0], r[2][0]];
+        let b = [r[0][1], r[1][1], r[2][1]];
+        let cc = [r[0][2], r[1][2], r[2][2]];
+        let dev = (dot3(&a, &a) - c(1.0))
+            .abs()
+            .max_sel((dot3(&b, &b) - c(1.0)).abs())
+            .max_sel((dot3(&cc, &cc) - c(1.0)).abs())
+            .max_sel(dot3(&a, &b).abs())
+            .max_sel(dot3(&a, &cc).abs())
+            .max_sel(dot3(&b, &cc).abs())
+            .max_sel(bottom);
+        let cross = [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ];
+        let det = dot3(&cross, &cc);
+        let not_rigid =
+            dev.is_nan() | dev.gt(c(ROTATION_TOLERANCE)) | det.is_nan() | det.le(c(0.0));
+
+        let f = self.front::<V>(&r, &p);
+
+        // The distinct D-H angles of each joint over the 8 branches (see `LegFront::branch`, which this spells
+        // out term by term): branch b takes value IDX[j][b] of joint j.
+        let pi = c(PI);
+        let e2 = pi - f.t2;
+        let (t30, t31, t50, t51) = (f.t3[0], f.t3[1], f.t5[0], f.t5[1]);
+        let th0 = [f.t1, f.t1 + pi];
+        let th1 = [f.t2, -f.t2, e2, -e2];
+        let th2 = [t30, t30 + pi, -t31, -t31 + pi, t31, t31 + pi, -t30, -t30 + pi];
+        let th3 = [f.th4p, -f.th4p];
+        let th4 = [t50, -t51 - pi, t51, -t50 - pi];
+        let th5 = [f.th6a, f.th6a + pi];
+        // servo angle, limit excess and squared wrapped distance to the reference of each distinct value
+        let short = short_ref && !self.lanes_shift();
+        let (sw, sh) = (self.lanes_short_wrap(), self.lanes_shift());
+        let k = Conv {
+            maps: &self.maps,
+            q_ref,
+            short,
+            short_wrap: sw,
+            shift: sh,
+        };
+        let v0 = [k.conv(th0[0], 0), k.conv(th0[1], 0)];
+        let v1 = [k.conv(th1[0], 1), k.conv(th1[1], 1), k.conv(th1[2], 1), k.conv(th1[3], 1)];
+        let v2 = [
+            k.conv(th2[0], 2),
+            k.conv(th2[1], 2),
+            k.conv(th2[2], 2),
+            k.conv(th2[3], 2),
+            k.conv(th2[4], 2),
+            k.conv(th2[5], 2),
+            k.conv(th2[6], 2),
+            k.conv(th2[7], 2),
+        ];
+        let v3 = [k.conv(th3[0], 3), k.conv(th3[1], 3)];
+        let v4 = [k.conv(th4[0], 4), k.conv(th4[1], 4), k.conv(th4[2], 4), k.conv(th4[3], 4)];
+        let v5 = [k.conv(th5[0], 5), k.conv(th5[1], 5)];
+        let mut viol = [c(0.0); 8];
+        let mut dist = viol;
+        for br in 0..8 {
+            let parts = [
+                v0[IDX[0][br]],
+                v1[IDX[1][br]],
+                v2[IDX[2][br]],
+                v3[IDX[3][br]],
+                v4[IDX[4][br]],
+                v5[IDX[5][br]],
+            ];
+            // `violations`: the largest excess over 0; distances summed joint by joint from 0
+            let mut v = c(0.0);
+            let mut d = parts[0].2;
+            for (j, p) in parts.iter().enumerate() {
+                v = V::select(p.1.gt(v), p.1, v);
+                if j > 0 {
+                    d = d + p.2;
+                }
+            }
+            viol[br] = v;
+            dist[br] = d;
+        }
+        // The nearest within-limits branch (first on ties), as `IkSolutions::nearest`, tracked as the three
+        // bits of its index.
+        let keep: [_; 8] = build(|br| f.valid[LegFront::<V>::SRC[br]]);
+        let mut found = V::mask_splat(false);
+        let mut best_d = c(0.0);
+        let mut bits = [V::mask_splat(false); 3];
+        for br in 0..8 {
+            let cand = keep[br] & viol[br].le(c(0.0)) & (!found | dist[br].lt(best_d));
+            best_d = V::select(cand, dist[br], best_d);
+            found = found | cand;
+            for (k, bit) in bits.iter_mut().enumerate() {
+                *bit = if br >> k & 1 == 1 { *bit | cand } else { *bit & !cand };
+            }
+        }
+        let mut any_keep = keep[0];
+        for k in &keep[1..] {
+            any_keep = any_keep | *k;
+        }
+        let failed = non_finite | not_rigid | f.overflow | f.far | f.near | f.singular;
+        // The least-violating branch where none is within the limits, as `IkSolutions::least_violating`
+        // (only computed when a row of the block needs it).
+        let need_least = !found & !failed & any_keep;
+        if need_least.any() {
+            let mut have = V::mask_splat(false);
+            let mut least_v = c(0.0);
+            let mut lbits = [V::mask_splat(false); 3];
+            for br in 0..8 {
+                let cand = keep[br] & (!have | viol[br].lt(least_v));
+                least_v = V::select(cand, viol[br], least_v);
+                have = have | cand;
+                for (k, bit) in lbits.iter_mut().enumerate() {
+                    *bit = if br >> k & 1 == 1 { *bit | cand } else { *bit & !cand };
+                }
+            }
+            for k in 0..3 {
+                bits[k] = (need_least & lbits[k]) | (!need_least & bits[k]);
+            }
+        }
+        // The chosen branch's angles, picked per joint among its distinct values by the index bits.
+        let [b0, b1, b2] = bits;
+        let mut out = [
+            pick2((b0 & !b1) | (!b0 & b1), &v0),
+            pick4(b0, b1, &v1),
+            V::select(
+                b2,
+                V::select(b1, V::select(b0, v2[7].0, v2[6].0), V::select(b0, v2[5].0, v2[4].0)),
+                V::select(b1, V::select(b0, v2[3].0, v2[2].0), V::select(b0, v2[1].0, v2[0].0)),
+            ),
+            pick2(b2, &v3),
+            pick4(b1, b2, &v4),
+            pick2(b1, &v5),
+        ];
+        // Status codes in the order the per-target solve reports them.
+        let mut st = V::select(found, c(f64::from(IkStatus::Ok as u8)), c(f64::from(IkStatus::OutsideLimits as u8)));
+        st = V::select(any_keep, st, c(f64::from(IkStatus::Singular as u8)));
+        st = V::select(f.singular, c(f64::from(IkStatus::Singular as u8)), st);
+        st = V::select(f.overflow | f.far | f.near, c(f64::from(IkStatus::Unreachable as u8)), st);
+        st = V::select(not_rigid, c(f64::from(IkStatus::NotRigid as u8)), st);
+        st = V::select(non_finite, c(f64::from(IkStatus::NonFinite as u8)), st);
+        let zero = failed | !any_keep;
+        for o in out.iter_mut() {
+            *o = V::select(zero, c(0.0), *o);
+        }
+        let mut codes = [0u8; W];
+        for l in 0..W {
+            codes[l] = st.0[l] as u8;
+        }
+        (out, codes)
+    }
+}
+
+/// `u . v`.
+#[inline(always)]
+fn dot3(u: &[V; 3], v: &[V; 3]) -> V {
+    u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+}
+
+/// The per-value work of the branch stage: servo angle, limit excess, squared wrapped distance to the reference.
+struct Conv<'a> {
+    maps: &'a [JointMap; 6],
+    q_ref: &'a [V; 6],
+    /// Whether the distance may use the one-step wrap (every angle and reference within [-pi, pi]).
+    short: bool,
+    short_wrap: bool,
+    shift: bool,
+}
+
+impl Conv<'_> {
+    #[inline(always)]
+    fn conv(&self, th: V, j: usize) -> (V, V, V) {
+        let c = V::splat;
+        let (qj, ex) = convert(th, &self.maps[j], self.short_wrap, self.shift);
+        let e = if self.short {
+            let x = qj - self.q_ref[j];
+            let v = V::select(x.gt(c(PI)), x - c(TAU), x);
+            V::select(v.le(c(-PI)), v + c(TAU), v)
+        } else {
+            wrap_lanes(qj - self.q_ref[j])
+        };
+        (qj, ex, e * e)
+    }
+}
+
+/// The angle of value `m` of two ([1] where set).
+#[inline(always)]
+fn pick2(m: <V as Real>::Mask, v: &[(V, V, V); 2]) -> V {
+    V::select(m, v[1].0, v[0].0)
+}
+
+/// The angle of value (m1 m0) of four.
+#[inline(always)]
+fn pick4(m0: <V as Real>::Mask, m1: <V as Real>::Mask, v: &[(V, V, V); 4]) -> V {
+    V::select(m1, V::select(m0, v[3].0, v[2].0), V::select(m0, v[1].0, v[0].0))
+}
+
+/// Which distinct value of each joint branch b takes (see `LegFront::branch`).
+const IDX: [[usize; 8]; 6] = [
+    [0, 1, 1, 0, 0, 1, 1, 0],
+    [0, 1, 2, 3, 0, 1, 2, 3],
+    [0, 1, 2, 3, 4, 5, 6, 7],
+    [0, 0, 0, 0, 1, 1, 1, 1],
+    [0, 0, 1, 1, 2, 2, 3, 3],
+    [0, 0, 1, 1, 0, 0, 1, 1],
+];
+
+/// A D-H angle to the servo angle of joint `m` and its limit excess (> 0 outside), as `lanes_from_theta` does it
+/// for one lane.
+#[inline(always)]
+fn convert(theta: V, m: &JointMap, short_wrap: bool, shift: bool) -> (V, V) {
+    let c = V::splat;
+    let x = c(m.sign) * (theta - c(m.offset));
+    let mut v = if short_wrap {
+        let v = V::select(x.gt(c(PI)), x - c(TAU), x);
+        V::select(v.le(c(-PI)), v + c(TAU), v)
+    } else {
+        wrap_lanes_4(x)
+    };
+    if shift {
+        let (lower_up, upper_down) = (m.lower + TAU, m.upper - TAU);
+        v = V::select(
+            v.gt(c(m.upper)) & v.ge(c(lower_up)),
+            v - c(TAU),
+            v,
+        );
+        v = V::select(
+            v.lt(c(m.lower)) & v.le(c(upper_down)),
+            v + c(TAU),
+            v,
+        );
+    }
+    let ex = (c(m.lower) - v).max_sel(v - c(m.upper));
+    (v, ex)
+}
+
+/// `wrap` into (-pi, pi] with selects, for any angle the solver produces (two steps each way).
+#[inline(always)]
+fn wrap_lanes_4(x: V) -> V {
+    let c = V::splat;
+    let mut v = V::select(x.gt(c(PI)), x - c(TAU), x);
+    v = V::select(v.gt(c(PI)), v - c(TAU), v);
+    v = V::select(v.le(c(-PI)), v + c(TAU), v);
+    V::select(v.le(c(-PI)), v + c(TAU), v)
+}
+
+/// `wrap_select` of the distance computation (same steps as [`wrap_lanes_4`]).
+#[inline(always)]
+fn wrap_lanes(x: V) -> V {
+    wrap_lanes_4(x)
+}
