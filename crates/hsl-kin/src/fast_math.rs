@@ -98,11 +98,17 @@ pub(crate) fn atan2_1div<T: Real>(y: T, x: T) -> T {
     let d4 = d2 * d2;
     let d6 = d4 * d2;
     let d8 = d4 * d4;
-    let p = (((c(P0) * n2 + c(P1) * d2) * n2 + c(P2) * d4) * n2 + c(P3) * d6) * n2 + c(P4) * d8;
-    let q = ((((n2 + c(Q0) * d2) * n2 + c(Q1) * d4) * n2 + c(Q2) * d6) * n2 + c(Q3) * d8) * n2
-        + c(Q4) * (d8 * d2);
-    let inv = c(1.0) / (den * q);
-    let mut r = num * q * inv + num * n2 * p * inv;
+    let p = c(P0).mul_add(n2, c(P1) * d2);
+    let p = p.mul_add(n2, c(P2) * d4);
+    let p = p.mul_add(n2, c(P3) * d6);
+    let p = p.mul_add(n2, c(P4) * d8);
+    let q = c(Q0).mul_add(d2, n2);
+    let q = q.mul_add(n2, c(Q1) * d4);
+    let q = q.mul_add(n2, c(Q2) * d6);
+    let q = q.mul_add(n2, c(Q3) * d8);
+    let q = q.mul_add(n2, c(Q4) * (d8 * d2));
+    let t = num / (den * q);
+    let mut r = (t * n2).mul_add(p, t * q);
     r = r + T::select(big, c(FRAC_PI_4 + 0.5 * MOREBITS), c(0.0));
     r = T::select(swap, c(FRAC_PI_2) - r + c(MOREBITS), r);
     r = T::select(x.lt(c(0.0)), c(PI) - r, r);
@@ -161,17 +167,32 @@ mod tests {
             let scale = 10f64.powi(rng.random_range(-24..25));
             let (y, x) = if k % 7 == 0 {
                 let v: f64 = rng.random_range(-1.0..1.0) * scale;
-                [(v, v), (v, -v), (0.0, v), (v, 0.0), (-v, v), (0.0, 0.0), (v, 0.66 * v)][k % 7]
+                [
+                    (v, v),
+                    (v, -v),
+                    (0.0, v),
+                    (v, 0.0),
+                    (-v, v),
+                    (0.0, 0.0),
+                    (v, 0.66 * v),
+                ][k % 7]
             } else {
                 let s2 = scale * 10f64.powi(rng.random_range(-3..2));
-                (rng.random_range(-1.0..1.0) * scale, rng.random_range(-1.0..1.0) * s2)
+                (
+                    rng.random_range(-1.0..1.0) * scale,
+                    rng.random_range(-1.0..1.0) * s2,
+                )
             };
             let m = y.abs().max(x.abs());
             if m != 0.0 && !(1e-25..=1e25).contains(&m) {
                 continue;
             }
             let a = atan2_1div(y, x);
-            let want = if y == 0.0 && x == 0.0 { 0.0 } else { y.atan2(x) };
+            let want = if y == 0.0 && x == 0.0 {
+                0.0
+            } else {
+                y.atan2(x)
+            };
             let e = (a - want).abs();
             let e = e.min((e - 2.0 * PI).abs());
             assert!(e < 6e-16, "atan2_1div({y:e}, {x:e}) = {a}, libm {want}");

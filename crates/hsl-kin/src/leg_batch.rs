@@ -10,11 +10,10 @@ use std::f64::consts::{PI, TAU};
 use crate::ik_solutions::{IkStatus, JointMap};
 use crate::leg_ik::{LegFront, LegIk};
 use crate::pose::ROTATION_TOLERANCE;
-use crate::real::{Lanes, Real, build};
+use crate::real::{Block4, Real, build};
 
-/// Rows per block: 8 f64 lanes, one AVX-512 register (two AVX2 registers).
-pub(crate) const W: usize = 16;
-type V = Lanes<W>;
+/// Rows per block: 4 f64 lanes, one AVX register.
+pub(crate) const W: usize = 4;
 
 /// The branch-choice reference of a batch: one for every row, or one per row (N x 6, row-major).
 #[derive(Clone, Copy)]
@@ -27,7 +26,13 @@ impl LegIk {
     /// Solves `status.len()` rows: targets (N, 16) row-major, out (N, 6), status (N,). Lengths are checked by
     /// the caller.
     #[inline(always)]
-    pub(crate) fn batch_blocks(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
+    pub(crate) fn batch_blocks<V: Block4>(
+        &self,
+        targets: &[f64],
+        refs: Refs<'_>,
+        out: &mut [f64],
+        status: &mut [u8],
+    ) {
         let n = status.len();
         let mut row = 0;
         let mut buf = [0.0; 16 * W];
@@ -44,7 +49,7 @@ impl LegIk {
                 }
                 &buf
             };
-            let m: [V; 16] = build(|i| Lanes(build(|l| rows[16 * l + i])));
+            let m = V::load_rows16(rows);
             let (r_ref, short_ref) = match refs {
                 Refs::One(q) => (build(|j| V::splat(q[j])), q.iter().all(|v| v.abs() <= PI)),
                 Refs::PerRow(q) => {
@@ -57,24 +62,22 @@ impl LegIk {
                         }
                         &rbuf
                     };
-                    let r: [V; 6] = build(|j| Lanes(build(|l| qs[6 * l + j])));
-                    (r, qs.iter().all(|v| v.abs() <= PI))
+                    (V::load_rows6(qs), qs.iter().all(|v| v.abs() <= PI))
                 }
             };
-            let (q, st) = self.block(&m, &r_ref, short_ref);
+            // the common case (one-step wraps, no 2 pi shifts, references within [-pi, pi]) in its own build
+            let (q, st) = if short_ref && self.lanes_short_wrap() && !self.lanes_shift() {
+                self.block::<V, true>(&m, &r_ref, true)
+            } else {
+                self.block::<V, false>(&m, &r_ref, short_ref)
+            };
             if k == W {
                 let o: &mut [f64; 6 * W] = (&mut out[6 * row..6 * (row + W)]).try_into().unwrap();
-                for l in 0..W {
-                    for j in 0..6 {
-                        o[6 * l + j] = q[j].0[l];
-                    }
-                }
+                V::store_rows6(&q, o);
             } else {
-                for l in 0..k {
-                    for j in 0..6 {
-                        out[6 * (row + l) + j] = q[j].0[l];
-                    }
-                }
+                let mut o = [0.0; 6 * W];
+                V::store_rows6(&q, &mut o);
+                out[6 * row..6 * (row + k)].copy_from_slice(&o[..6 * k]);
             }
             status[row..row + k].copy_from_slice(&st[..k]);
             row += k;
@@ -83,7 +86,12 @@ impl LegIk {
 
     /// One block: the nearest-branch rows and their status codes.
     #[inline(always)]
-    fn block(&self, m: &[V; 16], q_ref: &[V; 6], short_ref: bool) -> ([V; 6], [u8; W]) {
+    fn block<V: Block4, const FAST: bool>(
+        &self,
+        m: &[V; 16],
+        q_ref: &[V; 6],
+        short_ref: bool,
+    ) -> ([V; 6], [u8; W]) {
         let c = V::splat;
         // Input check, as `RawPose::from_rowmajor` does it: finiteness, then rigidity.
         let mut z = c(0.0);
@@ -127,7 +135,16 @@ impl LegIk {
         let (t30, t31, t50, t51) = (f.t3[0], f.t3[1], f.t5[0], f.t5[1]);
         let th0 = [f.t1, f.t1 + pi];
         let th1 = [f.t2, -f.t2, e2, -e2];
-        let th2 = [t30, t30 + pi, -t31, -t31 + pi, t31, t31 + pi, -t30, -t30 + pi];
+        let th2 = [
+            t30,
+            t30 + pi,
+            -t31,
+            -t31 + pi,
+            t31,
+            t31 + pi,
+            -t30,
+            -t30 + pi,
+        ];
         let th3 = [f.th4p, -f.th4p];
         let th4 = [t50, -t51 - pi, t51, -t50 - pi];
         let th5 = [f.th6a, f.th6a + pi];
@@ -137,12 +154,17 @@ impl LegIk {
         let k = Conv {
             maps: &self.maps,
             q_ref,
-            short,
-            short_wrap: sw,
-            shift: sh,
+            short: FAST || short,
+            short_wrap: FAST || sw,
+            shift: !FAST && sh,
         };
         let v0 = [k.conv(th0[0], 0), k.conv(th0[1], 0)];
-        let v1 = [k.conv(th1[0], 1), k.conv(th1[1], 1), k.conv(th1[2], 1), k.conv(th1[3], 1)];
+        let v1 = [
+            k.conv(th1[0], 1),
+            k.conv(th1[1], 1),
+            k.conv(th1[2], 1),
+            k.conv(th1[3], 1),
+        ];
         let v2 = [
             k.conv(th2[0], 2),
             k.conv(th2[1], 2),
@@ -154,31 +176,38 @@ impl LegIk {
             k.conv(th2[7], 2),
         ];
         let v3 = [k.conv(th3[0], 3), k.conv(th3[1], 3)];
-        let v4 = [k.conv(th4[0], 4), k.conv(th4[1], 4), k.conv(th4[2], 4), k.conv(th4[3], 4)];
+        let v4 = [
+            k.conv(th4[0], 4),
+            k.conv(th4[1], 4),
+            k.conv(th4[2], 4),
+            k.conv(th4[3], 4),
+        ];
         let v5 = [k.conv(th5[0], 5), k.conv(th5[1], 5)];
-        let mut viol = [c(0.0); 8];
-        let mut dist = viol;
-        for br in 0..8 {
-            let parts = [
-                v0[IDX[0][br]],
-                v1[IDX[1][br]],
-                v2[IDX[2][br]],
-                v3[IDX[3][br]],
-                v4[IDX[4][br]],
-                v5[IDX[5][br]],
-            ];
-            // `violations`: the largest excess over 0; distances summed joint by joint from 0
-            let mut v = c(0.0);
-            let mut d = parts[0].2;
-            for (j, p) in parts.iter().enumerate() {
-                v = V::select(p.1.gt(v), p.1, v);
-                if j > 0 {
-                    d = d + p.2;
-                }
-            }
-            viol[br] = v;
-            dist[br] = d;
+        // `violations` (the largest excess over 0) and the distance (summed joint by joint) of each branch
+        macro_rules! branch {
+            ($br:literal) => {
+                combine([
+                    &v0[IDX[0][$br]],
+                    &v1[IDX[1][$br]],
+                    &v2[IDX[2][$br]],
+                    &v3[IDX[3][$br]],
+                    &v4[IDX[4][$br]],
+                    &v5[IDX[5][$br]],
+                ])
+            };
         }
+        let vd = [
+            branch!(0),
+            branch!(1),
+            branch!(2),
+            branch!(3),
+            branch!(4),
+            branch!(5),
+            branch!(6),
+            branch!(7),
+        ];
+        let viol: [V; 8] = build(|br| vd[br].0);
+        let dist: [V; 8] = build(|br| vd[br].1);
         // The nearest within-limits branch (first on ties), as `IkSolutions::nearest`, tracked as the three
         // bits of its index.
         let keep: [_; 8] = build(|br| f.valid[LegFront::<V>::SRC[br]]);
@@ -190,7 +219,11 @@ impl LegIk {
             best_d = V::select(cand, dist[br], best_d);
             found = found | cand;
             for (k, bit) in bits.iter_mut().enumerate() {
-                *bit = if br >> k & 1 == 1 { *bit | cand } else { *bit & !cand };
+                *bit = if br >> k & 1 == 1 {
+                    *bit | cand
+                } else {
+                    *bit & !cand
+                };
             }
         }
         let mut any_keep = keep[0];
@@ -201,7 +234,7 @@ impl LegIk {
         // The least-violating branch where none is within the limits, as `IkSolutions::least_violating`
         // (only computed when a row of the block needs it).
         let need_least = !found & !failed & any_keep;
-        if need_least.any() {
+        if V::any(need_least) {
             let mut have = V::mask_splat(false);
             let mut least_v = c(0.0);
             let mut lbits = [V::mask_splat(false); 3];
@@ -210,7 +243,11 @@ impl LegIk {
                 least_v = V::select(cand, viol[br], least_v);
                 have = have | cand;
                 for (k, bit) in lbits.iter_mut().enumerate() {
-                    *bit = if br >> k & 1 == 1 { *bit | cand } else { *bit & !cand };
+                    *bit = if br >> k & 1 == 1 {
+                        *bit | cand
+                    } else {
+                        *bit & !cand
+                    };
                 }
             }
             for k in 0..3 {
@@ -224,27 +261,44 @@ impl LegIk {
             pick4(b0, b1, &v1),
             V::select(
                 b2,
-                V::select(b1, V::select(b0, v2[7].0, v2[6].0), V::select(b0, v2[5].0, v2[4].0)),
-                V::select(b1, V::select(b0, v2[3].0, v2[2].0), V::select(b0, v2[1].0, v2[0].0)),
+                V::select(
+                    b1,
+                    V::select(b0, v2[7].0, v2[6].0),
+                    V::select(b0, v2[5].0, v2[4].0),
+                ),
+                V::select(
+                    b1,
+                    V::select(b0, v2[3].0, v2[2].0),
+                    V::select(b0, v2[1].0, v2[0].0),
+                ),
             ),
             pick2(b2, &v3),
             pick4(b1, b2, &v4),
             pick2(b1, &v5),
         ];
         // Status codes in the order the per-target solve reports them.
-        let mut st = V::select(found, c(f64::from(IkStatus::Ok as u8)), c(f64::from(IkStatus::OutsideLimits as u8)));
+        let mut st = V::select(
+            found,
+            c(f64::from(IkStatus::Ok as u8)),
+            c(f64::from(IkStatus::OutsideLimits as u8)),
+        );
         st = V::select(any_keep, st, c(f64::from(IkStatus::Singular as u8)));
         st = V::select(f.singular, c(f64::from(IkStatus::Singular as u8)), st);
-        st = V::select(f.overflow | f.far | f.near, c(f64::from(IkStatus::Unreachable as u8)), st);
+        st = V::select(
+            f.overflow | f.far | f.near,
+            c(f64::from(IkStatus::Unreachable as u8)),
+            st,
+        );
         st = V::select(not_rigid, c(f64::from(IkStatus::NotRigid as u8)), st);
         st = V::select(non_finite, c(f64::from(IkStatus::NonFinite as u8)), st);
         let zero = failed | !any_keep;
         for o in out.iter_mut() {
             *o = V::select(zero, c(0.0), *o);
         }
+        let sa = st.to_array();
         let mut codes = [0u8; W];
         for l in 0..W {
-            codes[l] = st.0[l] as u8;
+            codes[l] = sa[l] as u8;
         }
         (out, codes)
     }
@@ -252,12 +306,12 @@ impl LegIk {
 
 /// `u . v`.
 #[inline(always)]
-fn dot3(u: &[V; 3], v: &[V; 3]) -> V {
+fn dot3<V: Real>(u: &[V; 3], v: &[V; 3]) -> V {
     u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 }
 
 /// The per-value work of the branch stage: servo angle, limit excess, squared wrapped distance to the reference.
-struct Conv<'a> {
+struct Conv<'a, V> {
     maps: &'a [JointMap; 6],
     q_ref: &'a [V; 6],
     /// Whether the distance may use the one-step wrap (every angle and reference within [-pi, pi]).
@@ -266,7 +320,7 @@ struct Conv<'a> {
     shift: bool,
 }
 
-impl Conv<'_> {
+impl<V: Real> Conv<'_, V> {
     #[inline(always)]
     fn conv(&self, th: V, j: usize) -> (V, V, V) {
         let c = V::splat;
@@ -282,16 +336,34 @@ impl Conv<'_> {
     }
 }
 
+/// (largest limit excess over 0, distance) of a branch from its 6 joint values, in the order `violations` and
+/// `IkBranch::distance_sq` use.
+#[inline(always)]
+fn combine<V: Real>(parts: [&(V, V, V); 6]) -> (V, V) {
+    let mut v = V::splat(0.0);
+    v = V::select(parts[0].1.gt(v), parts[0].1, v);
+    let mut d = parts[0].2;
+    for p in &parts[1..] {
+        v = V::select(p.1.gt(v), p.1, v);
+        d = d + p.2;
+    }
+    (v, d)
+}
+
 /// The angle of value `m` of two ([1] where set).
 #[inline(always)]
-fn pick2(m: <V as Real>::Mask, v: &[(V, V, V); 2]) -> V {
+fn pick2<V: Real>(m: V::Mask, v: &[(V, V, V); 2]) -> V {
     V::select(m, v[1].0, v[0].0)
 }
 
 /// The angle of value (m1 m0) of four.
 #[inline(always)]
-fn pick4(m0: <V as Real>::Mask, m1: <V as Real>::Mask, v: &[(V, V, V); 4]) -> V {
-    V::select(m1, V::select(m0, v[3].0, v[2].0), V::select(m0, v[1].0, v[0].0))
+fn pick4<V: Real>(m0: V::Mask, m1: V::Mask, v: &[(V, V, V); 4]) -> V {
+    V::select(
+        m1,
+        V::select(m0, v[3].0, v[2].0),
+        V::select(m0, v[1].0, v[0].0),
+    )
 }
 
 /// Which distinct value of each joint branch b takes (see `LegFront::branch`).
@@ -307,7 +379,7 @@ const IDX: [[usize; 8]; 6] = [
 /// A D-H angle to the servo angle of joint `m` and its limit excess (> 0 outside), as `lanes_from_theta` does it
 /// for one lane.
 #[inline(always)]
-fn convert(theta: V, m: &JointMap, short_wrap: bool, shift: bool) -> (V, V) {
+fn convert<V: Real>(theta: V, m: &JointMap, short_wrap: bool, shift: bool) -> (V, V) {
     let c = V::splat;
     let x = c(m.sign) * (theta - c(m.offset));
     let mut v = if short_wrap {
@@ -318,16 +390,8 @@ fn convert(theta: V, m: &JointMap, short_wrap: bool, shift: bool) -> (V, V) {
     };
     if shift {
         let (lower_up, upper_down) = (m.lower + TAU, m.upper - TAU);
-        v = V::select(
-            v.gt(c(m.upper)) & v.ge(c(lower_up)),
-            v - c(TAU),
-            v,
-        );
-        v = V::select(
-            v.lt(c(m.lower)) & v.le(c(upper_down)),
-            v + c(TAU),
-            v,
-        );
+        v = V::select(v.gt(c(m.upper)) & v.ge(c(lower_up)), v - c(TAU), v);
+        v = V::select(v.lt(c(m.lower)) & v.le(c(upper_down)), v + c(TAU), v);
     }
     let ex = (c(m.lower) - v).max_sel(v - c(m.upper));
     (v, ex)
@@ -335,7 +399,7 @@ fn convert(theta: V, m: &JointMap, short_wrap: bool, shift: bool) -> (V, V) {
 
 /// `wrap` into (-pi, pi] with selects, for any angle the solver produces (two steps each way).
 #[inline(always)]
-fn wrap_lanes_4(x: V) -> V {
+fn wrap_lanes_4<V: Real>(x: V) -> V {
     let c = V::splat;
     let mut v = V::select(x.gt(c(PI)), x - c(TAU), x);
     v = V::select(v.gt(c(PI)), v - c(TAU), v);
@@ -345,6 +409,6 @@ fn wrap_lanes_4(x: V) -> V {
 
 /// `wrap_select` of the distance computation (same steps as [`wrap_lanes_4`]).
 #[inline(always)]
-fn wrap_lanes(x: V) -> V {
+fn wrap_lanes<V: Real>(x: V) -> V {
     wrap_lanes_4(x)
 }

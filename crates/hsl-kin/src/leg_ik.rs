@@ -14,15 +14,15 @@
 use nalgebra::IsometryMatrix3;
 
 use crate::dh_chain::DhChain;
-use crate::leg_batch::Refs;
 use crate::error::KinError;
 use crate::fast_math::atan2_1div_array;
-use crate::real::Real;
 use crate::ik_solutions::{
     BranchLanes, IkStatus, JointMap, LaneMaps, LegSolutions, RawFail, batch_row, lanes_from_theta,
     pick_nearest,
 };
+use crate::leg_batch::Refs;
 use crate::pose::RawPose;
+use crate::real::Real;
 
 /// A target pose as the caller gave it (checked inside the solver's AVX2 build).
 #[derive(Clone, Copy)]
@@ -70,8 +70,6 @@ pub struct LegIk {
     lanes: LaneMaps<48>,
     /// Whether the CPU has AVX2 and FMA (then the solver runs a build of the same code using them).
     avx2_fma: bool,
-    /// Whether the CPU has AVX-512 (F, DQ, VL) besides: then the batch kernel runs a build using them.
-    avx512: bool,
 }
 
 impl LegIk {
@@ -132,7 +130,6 @@ impl LegIk {
             maps,
             lanes: LaneMaps::new(&maps),
             avx2_fma: detect_avx2_fma(),
-            avx512: detect_avx512(),
         })
     }
 
@@ -287,29 +284,17 @@ impl LegIk {
     /// The batch kernel in the best build the CPU runs.
     fn dispatch_blocks(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
         #[cfg(target_arch = "x86_64")]
-        {
-            if self.avx2_fma && self.avx512 {
-                // SAFETY: `avx512` is true only if the running CPU supports AVX-512 F/DQ/VL, AVX2 and FMA.
-                return unsafe { self.blocks_avx512(targets, refs, out, status) };
-            }
-            if self.avx2_fma {
-                // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
-                return unsafe { self.blocks_avx2(targets, refs, out, status) };
-            }
+        if self.avx2_fma {
+            // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
+            return unsafe { self.blocks_avx2(targets, refs, out, status) };
         }
-        self.batch_blocks(targets, refs, out, status)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-    fn blocks_avx512(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
-        self.batch_blocks(targets, refs, out, status)
+        self.batch_blocks::<crate::real::Lanes<4>>(targets, refs, out, status)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn blocks_avx2(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
-        self.batch_blocks(targets, refs, out, status)
+        self.batch_blocks::<crate::real::avx2::F4>(targets, refs, out, status)
     }
 
     /// Whether any joint's range reaches +-pi (see `LaneMaps::shift`).
@@ -403,7 +388,8 @@ impl LegIk {
         let mut p = pb;
         for i in 0..3 {
             for j in 0..3 {
-                r[i][j] = rb[i][0] * c(t.r[0][j]) + rb[i][1] * c(t.r[1][j]) + rb[i][2] * c(t.r[2][j]);
+                r[i][j] =
+                    rb[i][0] * c(t.r[0][j]) + rb[i][1] * c(t.r[1][j]) + rb[i][2] * c(t.r[2][j]);
             }
             p[i] = rb[i][0] * c(t.p[0]) + rb[i][1] * c(t.p[1]) + rb[i][2] * c(t.p[2]) + pb[i];
         }
@@ -594,7 +580,7 @@ impl<T: Real> LegFront<T> {
         } else {
             (t1, t2, t3, t5, self.th6a, t1 + pi)
         };
-        if b % 2 == 0 {
+        if b.is_multiple_of(2) {
             [th1, th2, th3, th4, th5, th6]
         } else {
             [th1b, -th2, th3 + pi, th4, th5, th6]
@@ -639,23 +625,6 @@ fn check_flat(targets: usize, out: usize, n: usize) -> Result<(), KinError> {
         });
     }
     Ok(())
-}
-
-/// Whether the running CPU supports AVX-512 F, DQ and VL besides AVX2 and FMA (and `HSL_KIN_PORTABLE` is not
-/// set). `HSL_KIN_NO_AVX512=1` disables it alone (to compare builds).
-pub(crate) fn detect_avx512() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        detect_avx2_fma()
-            && std::env::var_os("HSL_KIN_NO_AVX512").is_none()
-            && std::is_x86_feature_detected!("avx512f")
-            && std::is_x86_feature_detected!("avx512dq")
-            && std::is_x86_feature_detected!("avx512vl")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
 }
 
 pub(crate) fn check_batch(n: usize, out: usize, status: usize) -> Result<(), KinError> {
@@ -731,6 +700,7 @@ mod tests {
         let maps = [0, 1, 2, 3, 4, 5].map(|k| JointMap::of(&chain.joints()[k]));
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let mut shifted = 0;
+        let mut flat = Vec::new();
         for _ in 0..5_000 {
             let q: Vec<f64> = chain
                 .joints()
@@ -756,24 +726,39 @@ mod tests {
                 assert_eq!(r.worst_joint, b.worst_joint);
             }
             shifted += usize::from(q[0].abs() > std::f64::consts::PI);
+            flat.extend_from_slice(&crate::pose::to_rowmajor(&t));
         }
         assert!(shifted > 100);
+        // the batch kernel's general build (2 pi shifts) writes what the per-target path writes
+        let n = flat.len() / 16;
+        let q_ref = [3.5, 0.0, -0.3, 0.6, -0.3, 0.0];
+        let (mut out, mut st) = (vec![0.0; 6 * n], vec![0u8; n]);
+        ik.solve_batch_flat(&flat, &q_ref, &mut out, &mut st)
+            .unwrap();
+        for k in 0..n {
+            let t: &[f64; 16] = flat[16 * k..16 * k + 16].try_into().unwrap();
+            let r = RawPose::from_rowmajor(t)
+                .map_err(RawFail::from)
+                .and_then(|t| ik.solve_raw(&t));
+            let mut want = [0.0; 6];
+            assert_eq!(st[k], batch_row(r, &q_ref, &mut want) as u8);
+            for i in 0..6 {
+                assert_eq!(out[6 * k + i].to_bits(), want[i].to_bits(), "row {k}");
+            }
+        }
     }
 
     /// The batch kernel (8 rows per block, one per SIMD lane) writes exactly, bit for bit, what the reference
     /// path writes: `batch_row` over the full `LegSolutions` of each row's per-target solve, for 10^5 targets
     /// mixing reachable, out-of-limit, unreachable, non-rigid and non-finite ones (and a partial last block), in
-    /// the AVX-512, AVX2 and portable builds, with one reference and with one per row.
+    /// the AVX2 and portable builds, with one reference and with one per row.
     #[test]
     fn batch_kernel_equals_the_reference_path() {
         let model = RobotModel::builtin().unwrap();
         let chain = model.chain(ChainId::LLeg);
         let fast = LegIk::new(chain).unwrap();
-        let mut avx2 = fast.clone();
-        avx2.avx512 = false;
         let mut portable = fast.clone();
         portable.avx2_fma = false;
-        portable.avx512 = false;
         let mut rng = ChaCha8Rng::seed_from_u64(99);
         let n = 100_003;
         let mut flat = Vec::with_capacity(16 * n);
@@ -808,7 +793,6 @@ mod tests {
         };
         for (ik, which) in [
             (&fast, Some(0)),
-            (&avx2, Some(0)),
             (&portable, Some(0)),
             (&fast, Some(1)),
             (&portable, Some(1)),

@@ -17,11 +17,17 @@ pub(crate) trait Real:
     + Neg<Output = Self>
 {
     /// The result of a comparison: `bool`, or one per lane.
-    type Mask: Copy + BitAnd<Output = Self::Mask> + BitOr<Output = Self::Mask> + Not<Output = Self::Mask>;
+    type Mask: Copy
+        + BitAnd<Output = Self::Mask>
+        + BitOr<Output = Self::Mask>
+        + Not<Output = Self::Mask>;
     fn splat(v: f64) -> Self;
     /// A mask with every lane `b`.
     fn mask_splat(b: bool) -> Self::Mask;
     fn sqrt(self) -> Self;
+    /// `self * a + b` with one rounding (the FMA instruction where the build has it, else the exact libm
+    /// routine: the same result either way).
+    fn mul_add(self, a: Self, b: Self) -> Self;
     fn abs(self) -> Self;
     fn copysign(self, sign: Self) -> Self;
     fn gt(self, o: Self) -> Self::Mask;
@@ -57,6 +63,10 @@ impl Real for f64 {
     #[inline(always)]
     fn sqrt(self) -> Self {
         f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f64::mul_add(self, a, b)
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -123,7 +133,7 @@ impl<const W: usize> LaneMask<W> {
         a != 0
     }
     /// Whether lane `l` is set.
-    #[inline(always)]
+    #[cfg(test)]
     pub fn get(self, l: usize) -> bool {
         self.0[l] != 0
     }
@@ -221,6 +231,14 @@ impl<const W: usize> Real for Lanes<W> {
         self.map(f64::sqrt)
     }
     #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        let mut r = [0.0; W];
+        for l in 0..W {
+            r[l] = self.0[l].mul_add(a.0[l], b.0[l]);
+        }
+        Lanes(r)
+    }
+    #[inline(always)]
     fn abs(self) -> Self {
         self.map(f64::abs)
     }
@@ -283,5 +301,254 @@ mod tests {
             assert_eq!((a.gt(b) | a.is_nan()).get(k), x > y || x.is_nan());
         }
         assert!(a.is_nan().any() && !b.is_nan().any());
+    }
+}
+
+/// A block of 4 lanes the batch kernels load rows into and store rows from (the SIMD transposes).
+pub(crate) trait Block4: Real {
+    /// 4 consecutive row-major rows of 16 values as 16 columns (column i lane l = `rows[16 l + i]`).
+    fn load_rows16(rows: &[f64; 64]) -> [Self; 16];
+    /// 4 consecutive rows of 6 values as 6 columns.
+    fn load_rows6(rows: &[f64; 24]) -> [Self; 6];
+    /// 6 columns as 4 consecutive rows of 6 values.
+    fn store_rows6(cols: &[Self; 6], out: &mut [f64; 24]);
+    /// The 4 lanes.
+    fn to_array(self) -> [f64; 4];
+    /// Whether any lane of a mask is set.
+    fn any(m: Self::Mask) -> bool;
+}
+
+impl Block4 for Lanes<4> {
+    #[inline(always)]
+    fn load_rows16(rows: &[f64; 64]) -> [Self; 16] {
+        let mut m = [Lanes([0.0; 4]); 16];
+        for i in 0..16 {
+            m[i] = Lanes([rows[i], rows[16 + i], rows[32 + i], rows[48 + i]]);
+        }
+        m
+    }
+    #[inline(always)]
+    fn load_rows6(rows: &[f64; 24]) -> [Self; 6] {
+        let mut m = [Lanes([0.0; 4]); 6];
+        for j in 0..6 {
+            m[j] = Lanes([rows[j], rows[6 + j], rows[12 + j], rows[18 + j]]);
+        }
+        m
+    }
+    #[inline(always)]
+    fn store_rows6(cols: &[Self; 6], out: &mut [f64; 24]) {
+        for l in 0..4 {
+            for j in 0..6 {
+                out[6 * l + j] = cols[j].0[l];
+            }
+        }
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f64; 4] {
+        self.0
+    }
+    #[inline(always)]
+    fn any(m: LaneMask<4>) -> bool {
+        m.any()
+    }
+}
+
+/// 4 f64 lanes in one AVX register, every operation one AVX2/FMA instruction.
+///
+/// Only the AVX2+FMA builds of the kernels (functions compiled with `#[target_feature(enable = "avx2,fma")]`,
+/// entered only after run-time detection) may use this type: its methods are inlined into those functions and
+/// execute AVX instructions.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx2 {
+    use super::{Block4, Real};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+
+    /// 4 lanes of f64.
+    #[derive(Clone, Copy)]
+    pub(crate) struct F4(pub __m256d);
+    /// 4 lane flags (all ones or all zeros per lane).
+    #[derive(Clone, Copy)]
+    pub(crate) struct M4(pub __m256d);
+
+    // SAFETY (every `unsafe` block below): the intrinsics need AVX, AVX2 or FMA, which the CPU has whenever an
+    // F4 exists (see the type's documentation); they touch no memory except through the given references.
+    macro_rules! op {
+        ($tr:ident, $f:ident, $ty:ident, $intr:ident) => {
+            impl $tr for $ty {
+                type Output = $ty;
+                #[inline(always)]
+                fn $f(self, o: $ty) -> $ty {
+                    unsafe { $ty($intr(self.0, o.0)) }
+                }
+            }
+        };
+    }
+    op!(Add, add, F4, _mm256_add_pd);
+    op!(Sub, sub, F4, _mm256_sub_pd);
+    op!(Mul, mul, F4, _mm256_mul_pd);
+    op!(Div, div, F4, _mm256_div_pd);
+    op!(BitAnd, bitand, M4, _mm256_and_pd);
+    op!(BitOr, bitor, M4, _mm256_or_pd);
+
+    impl Neg for F4 {
+        type Output = F4;
+        #[inline(always)]
+        fn neg(self) -> F4 {
+            unsafe { F4(_mm256_xor_pd(self.0, _mm256_set1_pd(-0.0))) }
+        }
+    }
+    impl Not for M4 {
+        type Output = M4;
+        #[inline(always)]
+        fn not(self) -> M4 {
+            unsafe {
+                M4(_mm256_xor_pd(
+                    self.0,
+                    _mm256_castsi256_pd(_mm256_set1_epi64x(-1)),
+                ))
+            }
+        }
+    }
+
+    impl Real for F4 {
+        type Mask = M4;
+        #[inline(always)]
+        fn splat(v: f64) -> F4 {
+            unsafe { F4(_mm256_set1_pd(v)) }
+        }
+        #[inline(always)]
+        fn mask_splat(b: bool) -> M4 {
+            unsafe { M4(_mm256_castsi256_pd(_mm256_set1_epi64x(-(b as i64)))) }
+        }
+        #[inline(always)]
+        fn sqrt(self) -> F4 {
+            unsafe { F4(_mm256_sqrt_pd(self.0)) }
+        }
+        #[inline(always)]
+        fn mul_add(self, a: F4, b: F4) -> F4 {
+            unsafe { F4(_mm256_fmadd_pd(self.0, a.0, b.0)) }
+        }
+        #[inline(always)]
+        fn abs(self) -> F4 {
+            unsafe { F4(_mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0)) }
+        }
+        #[inline(always)]
+        fn copysign(self, sign: F4) -> F4 {
+            unsafe {
+                let s = _mm256_set1_pd(-0.0);
+                F4(_mm256_or_pd(
+                    _mm256_andnot_pd(s, self.0),
+                    _mm256_and_pd(s, sign.0),
+                ))
+            }
+        }
+        #[inline(always)]
+        fn gt(self, o: F4) -> M4 {
+            unsafe { M4(_mm256_cmp_pd::<_CMP_GT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn ge(self, o: F4) -> M4 {
+            unsafe { M4(_mm256_cmp_pd::<_CMP_GE_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn lt(self, o: F4) -> M4 {
+            unsafe { M4(_mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn le(self, o: F4) -> M4 {
+            unsafe { M4(_mm256_cmp_pd::<_CMP_LE_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn is_nan(self) -> M4 {
+            unsafe { M4(_mm256_cmp_pd::<_CMP_UNORD_Q>(self.0, self.0)) }
+        }
+        #[inline(always)]
+        fn select(m: M4, a: F4, b: F4) -> F4 {
+            unsafe { F4(_mm256_blendv_pd(b.0, a.0, m.0)) }
+        }
+    }
+
+    /// The 4x4 transpose of rows `a, b, c, d`.
+    #[inline(always)]
+    fn transpose(a: __m256d, b: __m256d, c: __m256d, d: __m256d) -> [F4; 4] {
+        unsafe {
+            let t0 = _mm256_unpacklo_pd(a, b); // a0 b0 a2 b2
+            let t1 = _mm256_unpackhi_pd(a, b); // a1 b1 a3 b3
+            let t2 = _mm256_unpacklo_pd(c, d); // c0 d0 c2 d2
+            let t3 = _mm256_unpackhi_pd(c, d); // c1 d1 c3 d3
+            [
+                F4(_mm256_permute2f128_pd::<0x20>(t0, t2)),
+                F4(_mm256_permute2f128_pd::<0x20>(t1, t3)),
+                F4(_mm256_permute2f128_pd::<0x31>(t0, t2)),
+                F4(_mm256_permute2f128_pd::<0x31>(t1, t3)),
+            ]
+        }
+    }
+
+    impl Block4 for F4 {
+        #[inline(always)]
+        fn load_rows16(rows: &[f64; 64]) -> [F4; 16] {
+            let p = rows.as_ptr();
+            let mut m = [F4::splat(0.0); 16];
+            for g in 0..4 {
+                // SAFETY: offsets 16 l + 4 g + 0..4 are within the 64 values.
+                let [c0, c1, c2, c3] = unsafe {
+                    transpose(
+                        _mm256_loadu_pd(p.add(4 * g)),
+                        _mm256_loadu_pd(p.add(16 + 4 * g)),
+                        _mm256_loadu_pd(p.add(32 + 4 * g)),
+                        _mm256_loadu_pd(p.add(48 + 4 * g)),
+                    )
+                };
+                m[4 * g] = c0;
+                m[4 * g + 1] = c1;
+                m[4 * g + 2] = c2;
+                m[4 * g + 3] = c3;
+            }
+            m
+        }
+        #[inline(always)]
+        fn load_rows6(rows: &[f64; 24]) -> [F4; 6] {
+            let mut m = [F4::splat(0.0); 6];
+            for j in 0..6 {
+                // SAFETY: plain construction from values.
+                m[j] = unsafe {
+                    F4(_mm256_setr_pd(
+                        rows[j],
+                        rows[6 + j],
+                        rows[12 + j],
+                        rows[18 + j],
+                    ))
+                };
+            }
+            m
+        }
+        #[inline(always)]
+        fn store_rows6(cols: &[F4; 6], out: &mut [f64; 24]) {
+            // columns 0..4 as a 4x4 transpose; columns 4, 5 lane by lane
+            let [r0, r1, r2, r3] = transpose(cols[0].0, cols[1].0, cols[2].0, cols[3].0);
+            let (c4, c5) = (cols[4].to_array(), cols[5].to_array());
+            let p = out.as_mut_ptr();
+            for (l, r) in [r0, r1, r2, r3].into_iter().enumerate() {
+                // SAFETY: offsets 6 l + 0..6 are within the 24 values.
+                unsafe {
+                    _mm256_storeu_pd(p.add(6 * l), r.0);
+                    p.add(6 * l + 4).write(c4[l]);
+                    p.add(6 * l + 5).write(c5[l]);
+                }
+            }
+        }
+        #[inline(always)]
+        fn to_array(self) -> [f64; 4] {
+            let mut a = [0.0; 4];
+            // SAFETY: stores 4 values into `a`.
+            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), self.0) };
+            a
+        }
+        #[inline(always)]
+        fn any(m: M4) -> bool {
+            unsafe { _mm256_movemask_pd(m.0) != 0 }
+        }
     }
 }
