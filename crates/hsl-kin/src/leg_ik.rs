@@ -2,14 +2,20 @@
 //!
 //! Derivation (D-H angles θ1..θ6 of hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll). With the
 //! chain's base and tool removed, `M = A1 A2 A3 A4 A5 A6`, the hip axes meeting in the origin and the ankle axes
-//! in the origin of frame 6. The hip seen from frame 6 is `h6 = -R_Mᵀ p_M`, and |h6| = d fixes the knee by the
-//! law of cosines, evaluated in half-angle form `φ = 2 atan2(√((l1+l2)² − d²), √(d² − (l1−l2)²))` (exact near
-//! the straight leg, where acos loses half the digits). The hip lies in the x-y plane of frame 5, which fixes the
-//! ankle roll up to π (`θ6 = atan2(−h6y, h6x)` or `+π`), then the ankle pitch is the planar angle between the hip
-//! in frame 5 and the thigh-tibia triangle. The rest, `R03 = R_M R36ᵀ`, is a Z-X-Z-X-Z Euler set with two
-//! solutions (θ1, θ2, θ3) and (θ1 + π, −θ2, θ3 + π). Flipping the ankle roll by π together with the knee sign
-//! reflects the ankle triangle, which gives that branch's ankle pitch and hip angles by arithmetic from the other
-//! knee sign's: 10 atan2 and no other transcendental per solve of all 8.
+//! in the origin of frame 6. The hip seen from frame 6 is `h6 = -R_Mᵀ p_M`, and d² = |h6|² fixes the knee by the
+//! law of cosines: with `aa = (l1+l2)² − d²` and `bb = d² − (l1−l2)²` (d² clamped into that band, whose width
+//! `aa + bb = 4 l1 l2` is a constant), sin φ = 2√(aa·bb) / 4l1l2 and cos φ = (bb − aa) / 4l1l2, so the knee is
+//! one square root and one atan2. The hip lies in the x-y plane of frame 5, which fixes the ankle roll up to π
+//! (`θ6 = atan2(−h6y, h6x)` or `+π`), then the ankle pitch is the planar angle between the hip in frame 5 and
+//! the thigh-tibia triangle. The rest, `R03 = R_M R36ᵀ`, is a Z-X-Z-X-Z Euler set with two solutions
+//! (θ1, θ2, θ3) and (θ1 + π, −θ2, θ3 + π); its yaw and roll come from the third column of R03, which does not
+//! depend on the knee sign. Flipping the ankle roll by π together with the knee sign reflects the ankle
+//! triangle, which gives that branch's ankle pitch and hip angles by arithmetic from the other knee sign's:
+//! 8 atan2, 3 square roots and 1 division per solve of all 8 branches. Only atan2 arguments whose angle does
+//! not depend on their scale are left unnormalised.
+//!
+//! The closed form is written once, generic over [`Real`] ([`LegIk::front`]): the per-target solver runs it
+//! on `f64`, the batch kernel (`leg_batch`) on blocks of 4 targets, one per SIMD lane, bit for bit alike.
 
 use nalgebra::IsometryMatrix3;
 
@@ -316,21 +322,66 @@ impl LegIk {
         status: &mut [u8],
         threads: usize,
     ) -> Result<(), KinError> {
+        check_flat(targets.len(), out.len(), status.len())?;
+        self.par_blocks(targets, Refs::One(q_ref), out, status, threads);
+        Ok(())
+    }
+
+    /// [`LegIk::solve_batch_flat_refs`] split over `threads` OS threads (feature `parallel`).
+    #[cfg(feature = "parallel")]
+    pub fn solve_batch_flat_refs_par(
+        &self,
+        targets: &[f64],
+        q_refs: &[f64],
+        out: &mut [f64],
+        status: &mut [u8],
+        threads: usize,
+    ) -> Result<(), KinError> {
         let n = status.len();
-        if targets.len() != 16 * n || out.len() != 6 * n {
-            return self.solve_batch_flat(targets, q_ref, out, status);
+        check_flat(targets.len(), out.len(), n)?;
+        if q_refs.len() != 6 * n {
+            return Err(KinError::BadLength {
+                what: "q_refs (N*6)",
+                expected: 6 * n,
+                got: q_refs.len(),
+            });
         }
-        let per = n.div_ceil(threads.max(1)).max(1);
+        self.par_blocks(targets, Refs::PerRow(q_refs), out, status, threads);
+        Ok(())
+    }
+
+    /// The batch kernel over `threads` contiguous chunks of whole blocks, one scoped thread each.
+    #[cfg(feature = "parallel")]
+    fn par_blocks(
+        &self,
+        targets: &[f64],
+        refs: Refs<'_>,
+        out: &mut [f64],
+        status: &mut [u8],
+        threads: usize,
+    ) {
+        let n = status.len();
+        let per = n
+            .div_ceil(threads.max(1))
+            .next_multiple_of(crate::leg_batch::W)
+            .max(crate::leg_batch::W);
+        if per >= n {
+            return self.dispatch_blocks(targets, refs, out, status);
+        }
         std::thread::scope(|sc| {
-            for ((t, o), s) in targets
+            for (k, ((t, o), s)) in targets
                 .chunks(16 * per)
                 .zip(out.chunks_mut(6 * per))
                 .zip(status.chunks_mut(per))
+                .enumerate()
             {
-                sc.spawn(move || self.solve_batch_flat(t, q_ref, o, s));
+                let r = match refs {
+                    Refs::One(q) => Refs::One(q),
+                    Refs::PerRow(q) => Refs::PerRow(&q[6 * per * k..6 * (per * k + s.len())]),
+                };
+                sc.spawn(move || self.dispatch_blocks(t, r, o, s));
             }
         });
-        Ok(())
     }
 
     /// The solver proper, on a validated target: dispatches to an AVX2+FMA build of the same code when the CPU

@@ -278,25 +278,14 @@ impl PyKinematics {
         let mut status = vec![0u8; n];
         let threads =
             threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()));
+        // below a few thousand rows, a thread costs more than it saves
+        let threads = if n >= 4096 { threads } else { 1 };
         py.detach(|| -> Result<(), KinError> {
             if qr.len() == 6 {
                 let r: &[f64; 6] = qr.try_into().expect("6 angles");
-                if threads > 1 && n >= 4096 {
-                    leg.solve_batch_flat_par(t, r, &mut out, &mut status, threads)
-                } else {
-                    leg.solve_batch_flat(t, r, &mut out, &mut status)
-                }
+                leg.solve_batch_flat_par(t, r, &mut out, &mut status, threads)
             } else {
-                for i in 0..n {
-                    let r = ref_row::<6>(qr, i);
-                    leg.solve_batch_flat(
-                        &t[16 * i..16 * i + 16],
-                        &r,
-                        &mut out[6 * i..6 * i + 6],
-                        &mut status[i..=i],
-                    )?;
-                }
-                Ok(())
+                leg.solve_batch_flat_refs_par(t, qr, &mut out, &mut status, threads)
             }
         })
         .map_err(|e| errors::kin_err(py, &e, None))?;
