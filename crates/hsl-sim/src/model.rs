@@ -239,20 +239,7 @@ impl Model {
                 }
             })
             .collect();
-        let imu = description.frames.get(&config.sensor.imu.frame).copied();
-        let feet = config
-            .sensor
-            .fsr
-            .foot
-            .iter()
-            .filter_map(|f| {
-                description.frames.get(&f.frame).map(|fr| FootModel {
-                    name: f.name.clone(),
-                    sole: *fr,
-                    points: f.points.to_vec(),
-                })
-            })
-            .collect();
+        let (imu, feet) = sensors_from_config(&description, &config);
         let excl = config
             .collision
             .exclude_pairs
@@ -267,8 +254,8 @@ impl Model {
     }
 
     /// A model from a description with passive joints: IDs 1, 2, … in URDF order, no servo,
-    /// the URDF's `<dynamics>` damping and friction, no armature. IMU and FSR where the URDF has
-    /// links named `imu`, `r_sole`, `l_sole`.
+    /// the URDF's `<dynamics>` damping and friction, no armature. IMU and FSR from the sensors of
+    /// [`RobotConfig::default_for_joints`] (frames `imu`, `r_sole`, `l_sole`) where the URDF has them.
     pub fn from_description(
         description: RobotDescription,
         options: SimOptions,
@@ -288,20 +275,7 @@ impl Model {
                 coulomb: j.friction,
             })
             .collect();
-        let imu = description.frames.get("imu").copied();
-        let feet = config
-            .sensor
-            .fsr
-            .foot
-            .iter()
-            .filter_map(|f| {
-                description.frames.get(&f.frame).map(|fr| FootModel {
-                    name: f.name.clone(),
-                    sole: *fr,
-                    points: f.points.to_vec(),
-                })
-            })
-            .collect();
+        let (imu, feet) = sensors_from_config(&description, &config);
         Self::assemble(
             description,
             joint_params,
@@ -402,6 +376,29 @@ impl Model {
     pub fn total_mass(&self) -> f64 {
         self.description.total_mass()
     }
+}
+
+/// The IMU frame and the foot boards of `config.sensor` that exist in `description` (a sensor whose
+/// frame the URDF lacks is left out).
+fn sensors_from_config(
+    description: &RobotDescription,
+    config: &RobotConfig,
+) -> (Option<Frame>, Vec<FootModel>) {
+    let imu = description.frames.get(&config.sensor.imu.frame).copied();
+    let feet = config
+        .sensor
+        .fsr
+        .foot
+        .iter()
+        .filter_map(|f| {
+            description.frames.get(&f.frame).map(|fr| FootModel {
+                name: f.name.clone(),
+                sole: *fr,
+                points: f.points.to_vec(),
+            })
+        })
+        .collect();
+    (imu, feet)
 }
 
 /// Corner/extreme points of a shape in its own frame (for the initial height).

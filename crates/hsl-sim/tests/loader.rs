@@ -332,3 +332,84 @@ fn real_meshes_load_when_present() {
     assert!(((hi[1] - lo[1]) - 0.182).abs() < 1e-3, "{lo:?} {hi:?}");
     assert_eq!(m.triangles.len(), 51786);
 }
+
+/// The model's IMU and foot boards are the frames its configuration names, whichever constructor
+/// built it.
+fn assert_sensors_follow_config(model: &Model) {
+    let frames = &model.description.frames;
+    let sensor = &model.config.sensor;
+    let want = frames.get(&sensor.imu.frame);
+    match (model.imu, want) {
+        (Some(got), Some(want)) => {
+            assert_eq!(got.body, want.body, "IMU body");
+            assert_eq!(
+                got.body_from_frame.translation, want.body_from_frame.translation,
+                "IMU offset"
+            );
+        }
+        (None, None) => {}
+        (got, want) => panic!(
+            "IMU frame `{}`: model has {got:?}, URDF has {want:?}",
+            sensor.imu.frame
+        ),
+    }
+    let configured: Vec<&str> = sensor
+        .fsr
+        .foot
+        .iter()
+        .filter(|f| frames.contains_key(&f.frame))
+        .map(|f| f.name.as_str())
+        .collect();
+    let attached: Vec<&str> = model.feet.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(attached, configured, "foot boards");
+}
+
+#[test]
+fn imu_frame_comes_from_the_configuration_in_both_constructors() {
+    // The built-in robot with its IMU link renamed, and a configuration that names the new frame.
+    let builtin = hsl_sim::model::BUILTIN_URDF;
+    for s in [r#"<link name="imu"/>"#, r#"<child link="imu"/>"#] {
+        assert_eq!(builtin.matches(s).count(), 1, "{s} in robot.urdf");
+    }
+    let renamed = builtin
+        .replace(r#"<link name="imu"/>"#, r#"<link name="cm730"/>"#)
+        .replace(r#"<child link="imu"/>"#, r#"<child link="cm730"/>"#);
+    let d = load(&renamed).unwrap();
+    let cm730 = d.frames["cm730"];
+    assert!(!d.frames.contains_key("imu"));
+
+    // with_config: the configured frame.
+    let mut cfg = hsl_sim::RobotConfig::builtin();
+    cfg.sensor.imu.frame = "cm730".into();
+    let model = Model::with_config(d.clone(), cfg, SimOptions::default()).unwrap();
+    let imu = model
+        .imu
+        .expect("IMU attached to the configured frame `cm730`");
+    assert_eq!(imu.body, cm730.body);
+    assert_eq!(model.feet.len(), 2);
+    assert_sensors_follow_config(&model);
+    let mut sim = hsl_sim::Sim::new(model, 0).unwrap();
+    sim.step(1).unwrap();
+    assert!(sim.imu().is_some(), "no IMU reading from frame `cm730`");
+
+    // with_config, a frame the URDF lacks: no IMU (the feet stay).
+    let mut cfg = hsl_sim::RobotConfig::builtin();
+    cfg.sensor.imu.frame = "no_such_frame".into();
+    let model = Model::with_config(d.clone(), cfg, SimOptions::default()).unwrap();
+    assert!(model.imu.is_none());
+    assert_eq!(model.feet.len(), 2);
+    assert_sensors_follow_config(&model);
+
+    // from_description: the default configuration's frame (`imu`), absent from the renamed URDF ...
+    let model = Model::from_description(d, SimOptions::default()).unwrap();
+    assert_eq!(model.config.sensor.imu.frame, "imu");
+    assert!(model.imu.is_none());
+    assert_eq!(model.feet.len(), 2);
+    assert_sensors_follow_config(&model);
+    // ... and present in the original one.
+    let d = load(builtin).unwrap();
+    let imu_frame = d.frames["imu"];
+    let model = Model::from_description(d, SimOptions::default()).unwrap();
+    assert_eq!(model.imu.expect("IMU on frame `imu`").body, imu_frame.body);
+    assert_sensors_follow_config(&model);
+}
