@@ -636,6 +636,17 @@ impl Sim {
         self.servos.servos.get_mut(joint).and_then(|s| s.as_mut())
     }
 
+    /// The servo of a joint, mutable; a passive joint is a [`SimError::ConfigMismatch`].
+    fn servo_for(&mut self, joint: JointRef<'_>) -> Result<&mut Servo, SimError> {
+        let i = self.joint_index(joint)?;
+        let name = &self.model.description.joints[i].name;
+        self.servos
+            .servos
+            .get_mut(i)
+            .and_then(|s| s.as_mut())
+            .ok_or_else(|| SimError::ConfigMismatch(format!("joint `{name}` has no servo")))
+    }
+
     /// Sets a goal position [rad] (written to the servo's goal-position register, rounded to
     /// the nearest tick).
     pub fn set_goal_rad<'a>(
@@ -643,12 +654,7 @@ impl Sim {
         joint: impl Into<JointRef<'a>>,
         q: f64,
     ) -> Result<(), SimError> {
-        let i = self.joint_index(joint.into())?;
-        let name = self.model.description.joints[i].name.clone();
-        let s = self
-            .servo_mut(i)
-            .ok_or_else(|| SimError::ConfigMismatch(format!("joint `{name}` has no servo")))?;
-        s.set_goal_rad(q)?;
+        self.servo_for(joint.into())?.set_goal_rad(q)?;
         Ok(())
     }
 
@@ -658,12 +664,9 @@ impl Sim {
         joint: impl Into<JointRef<'a>>,
         ticks: i64,
     ) -> Result<(), SimError> {
-        let i = self.joint_index(joint.into())?;
-        let name = self.model.description.joints[i].name.clone();
-        let s = self
-            .servo_mut(i)
-            .ok_or_else(|| SimError::ConfigMismatch(format!("joint `{name}` has no servo")))?;
-        s.registers_mut().set_goal_position(ticks)?;
+        self.servo_for(joint.into())?
+            .registers_mut()
+            .set_goal_position(ticks)?;
         Ok(())
     }
 

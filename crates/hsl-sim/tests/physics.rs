@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use hsl_sim::rapier3d_f64::math::{Pose, Vector};
-use hsl_sim::{Model, RobotConfig, RobotDescription, Sim, SimOptions};
+use hsl_sim::{Model, RobotConfig, RobotDescription, Sim, SimError, SimOptions};
 
 const G: f64 = 9.80665;
 
@@ -199,6 +199,40 @@ fn servo_on_disc() -> String {
     <limit lower="-3" upper="3" effort="8.4" velocity="4.7"/></joint>
 </robot>"#
         .to_string()
+}
+
+#[test]
+fn goals_on_passive_or_unknown_joints_are_typed_errors() {
+    // from_description: every joint passive.
+    let model = Model::from_description(desc(&servo_on_disc()), fixed_base(1.0)).unwrap();
+    let mut sim = Sim::new(model, 0).unwrap();
+    for e in [
+        sim.set_goal_rad("j", 0.1).unwrap_err(),
+        sim.set_goal_ticks("j", 2048).unwrap_err(),
+        sim.set_goal_rad(1u8, 0.1).unwrap_err(),
+    ] {
+        assert!(
+            matches!(&e, SimError::ConfigMismatch(m) if m == "joint `j` has no servo"),
+            "{e:?}"
+        );
+    }
+    let e = sim.set_goal_ticks("nope", 2048).unwrap_err();
+    assert!(
+        matches!(&e, SimError::UnknownJoint(n) if n == "nope"),
+        "{e:?}"
+    );
+    let e = sim.set_goal_rad(9u8, 0.1).unwrap_err();
+    assert!(matches!(e, SimError::UnknownJointId(9)), "{e:?}");
+    // Servo-driven: both reach the goal register; an out-of-range goal is the servo's error.
+    let cfg = RobotConfig::default_for_joints(&["j"]);
+    let model = Model::with_config(desc(&servo_on_disc()), cfg, fixed_base(1.0)).unwrap();
+    let mut sim = Sim::new(model, 0).unwrap();
+    sim.set_goal_ticks("j", 3000).unwrap();
+    assert_eq!(sim.servo(0).unwrap().registers().goal_position(), 3000);
+    sim.set_goal_rad(1u8, 0.0).unwrap();
+    assert_eq!(sim.servo(0).unwrap().registers().goal_position(), 2048);
+    let e = sim.set_goal_ticks("j", 4096).unwrap_err();
+    assert!(matches!(e, SimError::Servo(_)), "{e:?}");
 }
 
 #[test]
