@@ -59,6 +59,19 @@ fn topic_count(decoded: &str, topic: &str) -> usize {
         .unwrap_or(0)
 }
 
+/// Runs the command, asserts that it succeeded (the message shows both streams) and returns its
+/// standard output.
+fn run_ok(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
 #[test]
 fn bad_flag_exits_2_with_usage() {
     let out = Command::new(BIN).arg("--no-such-flag").output().unwrap();
@@ -90,17 +103,10 @@ fn unwritable_record_path_fails_before_simulating() {
 #[test]
 fn recorded_stand_decodes_in_python() {
     let path = tmp("stand.mcap");
-    let out = Command::new(BIN)
-        .args(["stand", "--seconds", "0.5", "--record"])
-        .arg(&path)
-        .stdout(Stdio::piped())
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
+    let stdout = run_ok(
+        Command::new(BIN)
+            .args(["stand", "--seconds", "0.5", "--record"])
+            .arg(&path),
     );
     assert!(stdout.contains("fell               no"), "{stdout}");
     assert!(stdout.contains("real-time factor"), "{stdout}");
@@ -170,25 +176,19 @@ fn any_urdf_runs_with_default_servos_and_options() {
 </robot>"#,
     )
     .unwrap();
-    let out = Command::new(BIN)
-        .args([
-            "stand",
-            "--seconds",
-            "1",
-            "--dt",
-            "0.002",
-            "--servo-rate",
-            "500",
-            "--urdf",
-        ])
-        .arg(&urdf)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
+    let stdout = run_ok(
+        Command::new(BIN)
+            .args([
+                "stand",
+                "--seconds",
+                "1",
+                "--dt",
+                "0.002",
+                "--servo-rate",
+                "500",
+                "--urdf",
+            ])
+            .arg(&urdf),
     );
     assert!(stdout.contains("(500 steps)"), "{stdout}");
     assert!(stdout.contains("fell               no"), "{stdout}");
