@@ -230,3 +230,69 @@ fn bad_input_is_a_typed_error() {
     rec.finish().unwrap();
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// Set (to the recording's path) in the child process of
+/// [`a_write_failing_mid_run_is_a_typed_error_naming_the_path`].
+const FULL_DISK_CHILD: &str = "HSL_SIM_TEST_RECORD_FULL_DISK_CHILD";
+
+/// Runs in a child process whose file-size limit (`ulimit -f`, with SIGXFSZ ignored so that the
+/// write returns EFBIG instead of killing the process) is reached mid-run, as a full disk would be.
+#[cfg(unix)]
+#[test]
+fn a_write_failing_mid_run_is_a_typed_error_naming_the_path() {
+    if let Some(path) = std::env::var_os(FULL_DISK_CHILD) {
+        let path = PathBuf::from(path);
+        // The header, schemas and channels fit under the limit ...
+        let mut rec = Recorder::create(&path).unwrap();
+        // ... the messages do not.
+        let e = (0..100_000)
+            .find_map(|_| record(&mut rec, 1).err())
+            .expect("no write failed under the file-size limit");
+        assert!(rec.message_count() > 0, "failed before any message: {e}");
+        match &e {
+            RecordError::Write {
+                path: p,
+                topic,
+                source: mcap::McapError::Io(io),
+            } => {
+                assert_eq!(p, &path);
+                assert!(topic.starts_with('/'), "{e}");
+                assert_eq!(io.kind(), std::io::ErrorKind::FileTooLarge, "{e}");
+            }
+            other => panic!("not a Write I/O error: {other:?}"),
+        }
+        assert!(e.to_string().contains(&path.display().to_string()), "{e}");
+        println!("CHILD-OK after {} messages: {e}", rec.message_count());
+        return;
+    }
+    let dir = temp_dir("record-full");
+    let path = dir.join("full.mcap");
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(r#"trap '' XFSZ; ulimit -f 256 && exec "$0" "$@""#)
+        .arg(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "a_write_failing_mid_run_is_a_typed_error_naming_the_path",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(FULL_DISK_CHILD, &path)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "child failed:\n{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("CHILD-OK"),
+        "child did not run:\n{stdout}\n{stderr}"
+    );
+    println!(
+        "{}",
+        stdout.lines().find(|l| l.contains("CHILD-OK")).unwrap()
+    );
+    // The file stopped at the limit (256 blocks of 512 or 1024 bytes).
+    let len = std::fs::metadata(&path).unwrap().len();
+    assert!((64 * 1024..=256 * 1024).contains(&len), "{len} bytes");
+    std::fs::remove_dir_all(dir).unwrap();
+}
