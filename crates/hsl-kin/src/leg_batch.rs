@@ -1,7 +1,7 @@
-//! The batched leg IK kernel: `W` targets per block, one target per SIMD lane.
+//! The batched leg IK kernel: `V::LANES` targets per block (4 with AVX2, 8 with AVX-512), one per SIMD lane.
 //!
 //! Every step of the per-target solve (input check, closed form, all 8 branches, joint limits, nearest-branch
-//! choice) runs on blocks of `W` rows in lock step, through the same generic code as the per-target solver
+//! choice) runs on blocks of rows in lock step, through the same generic code as the per-target solver
 //! ([`LegIk::front`], [`LegFront::branch`]), so each row's output is bit for bit what
 //! [`crate::ik_solutions::batch_row`] writes for the per-target solve of that row (tested in `leg_ik`).
 
@@ -10,10 +10,10 @@ use std::f64::consts::{PI, TAU};
 use crate::ik_solutions::{IkStatus, JointMap};
 use crate::leg_ik::{LegFront, LegIk};
 use crate::pose::ROTATION_TOLERANCE;
-use crate::real::{Block4, Real, build};
+use crate::real::{Block, Real, build};
 
-/// Rows per block: 4 f64 lanes, one AVX register.
-pub(crate) const W: usize = 4;
+/// The most rows per block of any build (the block buffers' size).
+pub(crate) const W: usize = 8;
 
 /// The branch-choice reference of a batch: one for every row, or one per row (N x 6, row-major).
 #[derive(Clone, Copy)]
@@ -26,7 +26,7 @@ impl LegIk {
     /// Solves `status.len()` rows: targets (N, 16) row-major, out (N, 6), status (N,). Lengths are checked by
     /// the caller.
     #[inline(always)]
-    pub(crate) fn batch_blocks<V: Block4>(
+    pub(crate) fn batch_blocks<V: Block>(
         &self,
         targets: &[f64],
         refs: Refs<'_>,
@@ -38,29 +38,30 @@ impl LegIk {
         let mut buf = [0.0; 16 * W];
         let mut rbuf = [0.0; 6 * W];
         while row < n {
-            let k = (n - row).min(W);
+            let w = V::LANES;
+            let k = (n - row).min(w);
             // a partial last block repeats its first row in the unused lanes (their results are dropped)
-            let rows: &[f64; 16 * W] = if k == W {
-                targets[16 * row..16 * (row + W)].try_into().unwrap()
+            let rows: &[f64] = if k == w {
+                &targets[16 * row..16 * (row + w)]
             } else {
-                for l in 0..W {
+                for l in 0..w {
                     let src = row + if l < k { l } else { 0 };
                     buf[16 * l..16 * l + 16].copy_from_slice(&targets[16 * src..16 * src + 16]);
                 }
-                &buf
+                &buf[..16 * w]
             };
             let m = V::load_rows16(rows);
             let (r_ref, short_ref) = match refs {
                 Refs::One(q) => (build(|j| V::splat(q[j])), q.iter().all(|v| v.abs() <= PI)),
                 Refs::PerRow(q) => {
-                    let qs: &[f64; 6 * W] = if k == W {
-                        q[6 * row..6 * (row + W)].try_into().unwrap()
+                    let qs: &[f64] = if k == w {
+                        &q[6 * row..6 * (row + w)]
                     } else {
-                        for l in 0..W {
+                        for l in 0..w {
                             let src = row + if l < k { l } else { 0 };
                             rbuf[6 * l..6 * l + 6].copy_from_slice(&q[6 * src..6 * src + 6]);
                         }
-                        &rbuf
+                        &rbuf[..6 * w]
                     };
                     (V::load_rows6(qs), qs.iter().all(|v| v.abs() <= PI))
                 }
@@ -71,12 +72,11 @@ impl LegIk {
             } else {
                 self.block::<V, false>(&m, &r_ref, short_ref)
             };
-            if k == W {
-                let o: &mut [f64; 6 * W] = (&mut out[6 * row..6 * (row + W)]).try_into().unwrap();
-                V::store_rows6(&q, o);
+            if k == w {
+                V::store_rows6(&q, &mut out[6 * row..6 * (row + w)]);
             } else {
                 let mut o = [0.0; 6 * W];
-                V::store_rows6(&q, &mut o);
+                V::store_rows6(&q, &mut o[..6 * w]);
                 out[6 * row..6 * (row + k)].copy_from_slice(&o[..6 * k]);
             }
             status[row..row + k].copy_from_slice(&st[..k]);
@@ -86,7 +86,7 @@ impl LegIk {
 
     /// One block: the nearest-branch rows and their status codes.
     #[inline(always)]
-    fn block<V: Block4, const FAST: bool>(
+    fn block<V: Block, const FAST: bool>(
         &self,
         m: &[V; 16],
         q_ref: &[V; 6],
@@ -295,12 +295,7 @@ impl LegIk {
         for o in out.iter_mut() {
             *o = V::select(zero, c(0.0), *o);
         }
-        let sa = st.to_array();
-        let mut codes = [0u8; W];
-        for l in 0..W {
-            codes[l] = sa[l] as u8;
-        }
-        (out, codes)
+        (out, V::codes(st))
     }
 }
 

@@ -76,6 +76,8 @@ pub struct LegIk {
     lanes: LaneMaps<48>,
     /// Whether the CPU has AVX2 and FMA (then the solver runs a build of the same code using them).
     avx2_fma: bool,
+    /// Whether the CPU also has AVX-512F (then the batch kernel runs 8 lanes per instruction).
+    avx512: bool,
 }
 
 impl LegIk {
@@ -136,6 +138,7 @@ impl LegIk {
             maps,
             lanes: LaneMaps::new(&maps),
             avx2_fma: detect_avx2_fma(),
+            avx512: detect_avx512(),
         })
     }
 
@@ -290,11 +293,24 @@ impl LegIk {
     /// The batch kernel in the best build the CPU runs.
     fn dispatch_blocks(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
         #[cfg(target_arch = "x86_64")]
-        if self.avx2_fma {
-            // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
-            return unsafe { self.blocks_avx2(targets, refs, out, status) };
+        {
+            if self.avx2_fma && self.avx512 {
+                // SAFETY: `avx512` is true only if the running CPU supports AVX-512F (checked in `new`), and
+                // `avx2_fma` that it supports AVX2 and FMA.
+                return unsafe { self.blocks_avx512(targets, refs, out, status) };
+            }
+            if self.avx2_fma {
+                // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
+                return unsafe { self.blocks_avx2(targets, refs, out, status) };
+            }
         }
         self.batch_blocks::<crate::real::Lanes<4>>(targets, refs, out, status)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn blocks_avx512(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
+        self.batch_blocks::<crate::real::avx512::F8>(targets, refs, out, status)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -678,6 +694,21 @@ fn check_flat(targets: usize, out: usize, n: usize) -> Result<(), KinError> {
     Ok(())
 }
 
+/// Whether the running CPU supports AVX-512F besides AVX2 and FMA (and neither `HSL_KIN_PORTABLE` nor
+/// `HSL_KIN_NO_AVX512` is set; the latter selects the AVX2 build, e.g. to compare the two).
+pub(crate) fn detect_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        detect_avx2_fma()
+            && std::env::var_os("HSL_KIN_NO_AVX512").is_none()
+            && std::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 pub(crate) fn check_batch(n: usize, out: usize, status: usize) -> Result<(), KinError> {
     if out != n {
         return Err(KinError::BadLength {
@@ -802,14 +833,17 @@ mod tests {
     /// The batch kernel (8 rows per block, one per SIMD lane) writes exactly, bit for bit, what the reference
     /// path writes: `batch_row` over the full `LegSolutions` of each row's per-target solve, for 10^5 targets
     /// mixing reachable, out-of-limit, unreachable, non-rigid and non-finite ones (and a partial last block), in
-    /// the AVX2 and portable builds, with one reference and with one per row.
+    /// the AVX-512 (where the CPU has it), AVX2 and portable builds, with one reference and with one per row.
     #[test]
     fn batch_kernel_equals_the_reference_path() {
         let model = RobotModel::builtin().unwrap();
         let chain = model.chain(ChainId::LLeg);
         let fast = LegIk::new(chain).unwrap();
+        let mut avx2 = fast.clone();
+        avx2.avx512 = false;
         let mut portable = fast.clone();
         portable.avx2_fma = false;
+        portable.avx512 = false;
         let mut rng = ChaCha8Rng::seed_from_u64(99);
         let n = 100_003;
         let mut flat = Vec::with_capacity(16 * n);
@@ -844,6 +878,7 @@ mod tests {
         };
         for (ik, which) in [
             (&fast, Some(0)),
+            (&avx2, Some(0)),
             (&portable, Some(0)),
             (&fast, Some(1)),
             (&portable, Some(1)),

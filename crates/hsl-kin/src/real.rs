@@ -304,23 +304,27 @@ mod tests {
     }
 }
 
-/// A block of 4 lanes the batch kernels load rows into and store rows from (the SIMD transposes).
-pub(crate) trait Block4: Real {
-    /// 4 consecutive row-major rows of 16 values as 16 columns (column i lane l = `rows[16 l + i]`).
-    fn load_rows16(rows: &[f64; 64]) -> [Self; 16];
-    /// 4 consecutive rows of 6 values as 6 columns.
-    fn load_rows6(rows: &[f64; 24]) -> [Self; 6];
-    /// 6 columns as 4 consecutive rows of 6 values.
-    fn store_rows6(cols: &[Self; 6], out: &mut [f64; 24]);
-    /// The 4 lanes.
-    fn to_array(self) -> [f64; 4];
+/// A block of lanes the batch kernels load rows into and store rows from (the SIMD transposes).
+pub(crate) trait Block: Real {
+    /// Lanes per block (at most 8).
+    const LANES: usize;
+    /// `LANES` consecutive row-major rows of 16 values as 16 columns (column i lane l = `rows[16 l + i]`).
+    fn load_rows16(rows: &[f64]) -> [Self; 16];
+    /// `LANES` consecutive rows of 6 values as 6 columns.
+    fn load_rows6(rows: &[f64]) -> [Self; 6];
+    /// 6 columns as `LANES` consecutive rows of 6 values.
+    fn store_rows6(cols: &[Self; 6], out: &mut [f64]);
+    /// Lane values (small non-negative integers) as bytes; the first `LANES` are valid.
+    fn codes(self) -> [u8; 8];
     /// Whether any lane of a mask is set.
     fn any(m: Self::Mask) -> bool;
 }
 
-impl Block4 for Lanes<4> {
+impl Block for Lanes<4> {
+    const LANES: usize = 4;
     #[inline(always)]
-    fn load_rows16(rows: &[f64; 64]) -> [Self; 16] {
+    fn load_rows16(rows: &[f64]) -> [Self; 16] {
+        let rows: &[f64; 64] = rows.try_into().expect("4 rows of 16");
         let mut m = [Lanes([0.0; 4]); 16];
         for i in 0..16 {
             m[i] = Lanes([rows[i], rows[16 + i], rows[32 + i], rows[48 + i]]);
@@ -328,7 +332,8 @@ impl Block4 for Lanes<4> {
         m
     }
     #[inline(always)]
-    fn load_rows6(rows: &[f64; 24]) -> [Self; 6] {
+    fn load_rows6(rows: &[f64]) -> [Self; 6] {
+        let rows: &[f64; 24] = rows.try_into().expect("4 rows of 6");
         let mut m = [Lanes([0.0; 4]); 6];
         for j in 0..6 {
             m[j] = Lanes([rows[j], rows[6 + j], rows[12 + j], rows[18 + j]]);
@@ -336,7 +341,8 @@ impl Block4 for Lanes<4> {
         m
     }
     #[inline(always)]
-    fn store_rows6(cols: &[Self; 6], out: &mut [f64; 24]) {
+    fn store_rows6(cols: &[Self; 6], out: &mut [f64]) {
+        let out: &mut [f64; 24] = out.try_into().expect("4 rows of 6");
         for l in 0..4 {
             for j in 0..6 {
                 out[6 * l + j] = cols[j].0[l];
@@ -344,8 +350,12 @@ impl Block4 for Lanes<4> {
         }
     }
     #[inline(always)]
-    fn to_array(self) -> [f64; 4] {
-        self.0
+    fn codes(self) -> [u8; 8] {
+        let mut c = [0u8; 8];
+        for l in 0..4 {
+            c[l] = self.0[l] as u8;
+        }
+        c
     }
     #[inline(always)]
     fn any(m: LaneMask<4>) -> bool {
@@ -360,7 +370,7 @@ impl Block4 for Lanes<4> {
 /// execute AVX instructions.
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2 {
-    use super::{Block4, Real};
+    use super::{Block, Real};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -471,7 +481,7 @@ pub(crate) mod avx2 {
 
     /// The 4x4 transpose of rows `a, b, c, d`.
     #[inline(always)]
-    fn transpose(a: __m256d, b: __m256d, c: __m256d, d: __m256d) -> [F4; 4] {
+    pub(crate) fn transpose(a: __m256d, b: __m256d, c: __m256d, d: __m256d) -> [F4; 4] {
         unsafe {
             let t0 = _mm256_unpacklo_pd(a, b); // a0 b0 a2 b2
             let t1 = _mm256_unpackhi_pd(a, b); // a1 b1 a3 b3
@@ -486,9 +496,46 @@ pub(crate) mod avx2 {
         }
     }
 
-    impl Block4 for F4 {
+    impl F4 {
+        /// The 4 lanes.
         #[inline(always)]
-        fn load_rows16(rows: &[f64; 64]) -> [F4; 16] {
+        pub(crate) fn to_array(self) -> [f64; 4] {
+            let mut a = [0.0; 4];
+            // SAFETY: stores 4 values into `a`.
+            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), self.0) };
+            a
+        }
+    }
+
+    /// 4 rows of 16 values (at `p`, `p + 16`, ..) as 16 columns.
+    ///
+    /// # Safety
+    /// `p` must point to 64 readable values.
+    #[inline(always)]
+    pub(crate) unsafe fn load4x16(p: *const f64) -> [__m256d; 16] {
+        let mut m = [unsafe { _mm256_setzero_pd() }; 16];
+        for g in 0..4 {
+            // SAFETY: offsets 16 l + 4 g + 0..4 are within the 64 values.
+            let t = unsafe {
+                transpose(
+                    _mm256_loadu_pd(p.add(4 * g)),
+                    _mm256_loadu_pd(p.add(16 + 4 * g)),
+                    _mm256_loadu_pd(p.add(32 + 4 * g)),
+                    _mm256_loadu_pd(p.add(48 + 4 * g)),
+                )
+            };
+            for k in 0..4 {
+                m[4 * g + k] = t[k].0;
+            }
+        }
+        m
+    }
+
+    impl Block for F4 {
+        const LANES: usize = 4;
+        #[inline(always)]
+        fn load_rows16(rows: &[f64]) -> [F4; 16] {
+            let rows: &[f64; 64] = rows.try_into().expect("4 rows of 16");
             let p = rows.as_ptr();
             let mut m = [F4::splat(0.0); 16];
             for g in 0..4 {
@@ -509,7 +556,8 @@ pub(crate) mod avx2 {
             m
         }
         #[inline(always)]
-        fn load_rows6(rows: &[f64; 24]) -> [F4; 6] {
+        fn load_rows6(rows: &[f64]) -> [F4; 6] {
+            let rows: &[f64; 24] = rows.try_into().expect("4 rows of 6");
             let mut m = [F4::splat(0.0); 6];
             for j in 0..6 {
                 // SAFETY: plain construction from values.
@@ -525,7 +573,8 @@ pub(crate) mod avx2 {
             m
         }
         #[inline(always)]
-        fn store_rows6(cols: &[F4; 6], out: &mut [f64; 24]) {
+        fn store_rows6(cols: &[F4; 6], out: &mut [f64]) {
+            let out: &mut [f64; 24] = out.try_into().expect("4 rows of 6");
             // columns 0..4 as a 4x4 transpose; columns 4, 5 lane by lane
             let [r0, r1, r2, r3] = transpose(cols[0].0, cols[1].0, cols[2].0, cols[3].0);
             let (c4, c5) = (cols[4].to_array(), cols[5].to_array());
@@ -540,15 +589,259 @@ pub(crate) mod avx2 {
             }
         }
         #[inline(always)]
-        fn to_array(self) -> [f64; 4] {
-            let mut a = [0.0; 4];
-            // SAFETY: stores 4 values into `a`.
-            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), self.0) };
-            a
+        fn codes(self) -> [u8; 8] {
+            let a = self.to_array();
+            let mut c = [0u8; 8];
+            for l in 0..4 {
+                c[l] = a[l] as u8;
+            }
+            c
         }
         #[inline(always)]
         fn any(m: M4) -> bool {
             unsafe { _mm256_movemask_pd(m.0) != 0 }
+        }
+    }
+}
+
+/// 8 f64 lanes in one AVX-512 register, every operation one AVX-512F instruction, comparisons into mask
+/// registers.
+///
+/// Only the AVX-512 build of the batch kernel (compiled with `#[target_feature(enable = "avx512f,avx2,fma")]`,
+/// entered only after run-time detection) may use this type.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx512 {
+    use super::avx2::{load4x16, transpose};
+    use super::{Block, Real};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+
+    /// 8 lanes of f64.
+    #[derive(Clone, Copy)]
+    pub(crate) struct F8(pub __m512d);
+    /// 8 lane flags, one bit each.
+    #[derive(Clone, Copy)]
+    pub(crate) struct M8(pub __mmask8);
+
+    // SAFETY (every `unsafe` block below): the intrinsics need AVX-512F (and AVX for the 256-bit halves), which
+    // the CPU has whenever an F8 exists (see the type's documentation); they touch no memory except through the
+    // given references.
+    macro_rules! op {
+        ($tr:ident, $f:ident, $intr:ident) => {
+            impl $tr for F8 {
+                type Output = F8;
+                #[inline(always)]
+                fn $f(self, o: F8) -> F8 {
+                    unsafe { F8($intr(self.0, o.0)) }
+                }
+            }
+        };
+    }
+    op!(Add, add, _mm512_add_pd);
+    op!(Sub, sub, _mm512_sub_pd);
+    op!(Mul, mul, _mm512_mul_pd);
+    op!(Div, div, _mm512_div_pd);
+
+    impl BitAnd for M8 {
+        type Output = M8;
+        #[inline(always)]
+        fn bitand(self, o: M8) -> M8 {
+            M8(self.0 & o.0)
+        }
+    }
+    impl BitOr for M8 {
+        type Output = M8;
+        #[inline(always)]
+        fn bitor(self, o: M8) -> M8 {
+            M8(self.0 | o.0)
+        }
+    }
+    impl Not for M8 {
+        type Output = M8;
+        #[inline(always)]
+        fn not(self) -> M8 {
+            M8(!self.0)
+        }
+    }
+
+    #[inline(always)]
+    fn bits(x: __m512d) -> __m512i {
+        unsafe { _mm512_castpd_si512(x) }
+    }
+    #[inline(always)]
+    fn float(x: __m512i) -> __m512d {
+        unsafe { _mm512_castsi512_pd(x) }
+    }
+    const SIGN: i64 = i64::MIN;
+
+    impl Neg for F8 {
+        type Output = F8;
+        #[inline(always)]
+        fn neg(self) -> F8 {
+            unsafe {
+                F8(float(_mm512_xor_si512(
+                    bits(self.0),
+                    _mm512_set1_epi64(SIGN),
+                )))
+            }
+        }
+    }
+
+    impl Real for F8 {
+        type Mask = M8;
+        #[inline(always)]
+        fn splat(v: f64) -> F8 {
+            unsafe { F8(_mm512_set1_pd(v)) }
+        }
+        #[inline(always)]
+        fn mask_splat(b: bool) -> M8 {
+            M8(if b { 0xff } else { 0 })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> F8 {
+            unsafe { F8(_mm512_sqrt_pd(self.0)) }
+        }
+        #[inline(always)]
+        fn mul_add(self, a: F8, b: F8) -> F8 {
+            unsafe { F8(_mm512_fmadd_pd(self.0, a.0, b.0)) }
+        }
+        #[inline(always)]
+        fn abs(self) -> F8 {
+            unsafe {
+                F8(float(_mm512_andnot_si512(
+                    _mm512_set1_epi64(SIGN),
+                    bits(self.0),
+                )))
+            }
+        }
+        #[inline(always)]
+        fn copysign(self, sign: F8) -> F8 {
+            unsafe {
+                let s = _mm512_set1_epi64(SIGN);
+                F8(float(_mm512_or_si512(
+                    _mm512_andnot_si512(s, bits(self.0)),
+                    _mm512_and_si512(s, bits(sign.0)),
+                )))
+            }
+        }
+        #[inline(always)]
+        fn gt(self, o: F8) -> M8 {
+            unsafe { M8(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn ge(self, o: F8) -> M8 {
+            unsafe { M8(_mm512_cmp_pd_mask::<_CMP_GE_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn lt(self, o: F8) -> M8 {
+            unsafe { M8(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn le(self, o: F8) -> M8 {
+            unsafe { M8(_mm512_cmp_pd_mask::<_CMP_LE_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn is_nan(self) -> M8 {
+            unsafe { M8(_mm512_cmp_pd_mask::<_CMP_UNORD_Q>(self.0, self.0)) }
+        }
+        #[inline(always)]
+        fn select(m: M8, a: F8, b: F8) -> F8 {
+            // lanes of the second operand where the mask bit is set
+            unsafe { F8(_mm512_mask_blend_pd(m.0, b.0, a.0)) }
+        }
+    }
+
+    impl F8 {
+        #[inline(always)]
+        fn to_array(self) -> [f64; 8] {
+            let mut a = [0.0; 8];
+            // SAFETY: stores 8 values into `a`.
+            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), self.0) };
+            a
+        }
+    }
+
+    impl Block for F8 {
+        const LANES: usize = 8;
+        #[inline(always)]
+        fn load_rows16(rows: &[f64]) -> [F8; 16] {
+            let rows: &[f64; 128] = rows.try_into().expect("8 rows of 16");
+            // SAFETY: rows 0..4 and 4..8 are 64 values each.
+            let (lo, hi) = unsafe { (load4x16(rows.as_ptr()), load4x16(rows.as_ptr().add(64))) };
+            let mut m = [F8::splat(0.0); 16];
+            for i in 0..16 {
+                m[i] = unsafe {
+                    F8(_mm512_insertf64x4::<1>(
+                        _mm512_castpd256_pd512(lo[i]),
+                        hi[i],
+                    ))
+                };
+            }
+            m
+        }
+        #[inline(always)]
+        fn load_rows6(rows: &[f64]) -> [F8; 6] {
+            let r: &[f64; 48] = rows.try_into().expect("8 rows of 6");
+            let mut m = [F8::splat(0.0); 6];
+            for j in 0..6 {
+                m[j] = unsafe {
+                    F8(_mm512_setr_pd(
+                        r[j],
+                        r[6 + j],
+                        r[12 + j],
+                        r[18 + j],
+                        r[24 + j],
+                        r[30 + j],
+                        r[36 + j],
+                        r[42 + j],
+                    ))
+                };
+            }
+            m
+        }
+        #[inline(always)]
+        fn store_rows6(cols: &[F8; 6], out: &mut [f64]) {
+            let out: &mut [f64; 48] = out.try_into().expect("8 rows of 6");
+            let p = out.as_mut_ptr();
+            // columns 0..4 as two 4x4 transposes (rows 0..4 and 4..8); columns 4, 5 lane by lane
+            let half = |c: __m512d, h: bool| unsafe {
+                if h {
+                    _mm512_extractf64x4_pd::<1>(c)
+                } else {
+                    _mm512_castpd512_pd256(c)
+                }
+            };
+            let (c4, c5) = (cols[4].to_array(), cols[5].to_array());
+            for h in [false, true] {
+                let rows = transpose(
+                    half(cols[0].0, h),
+                    half(cols[1].0, h),
+                    half(cols[2].0, h),
+                    half(cols[3].0, h),
+                );
+                for (k, r) in rows.into_iter().enumerate() {
+                    let l = k + if h { 4 } else { 0 };
+                    // SAFETY: offsets 6 l + 0..6 are within the 48 values.
+                    unsafe {
+                        _mm256_storeu_pd(p.add(6 * l), r.0);
+                        p.add(6 * l + 4).write(c4[l]);
+                        p.add(6 * l + 5).write(c5[l]);
+                    }
+                }
+            }
+        }
+        #[inline(always)]
+        fn codes(self) -> [u8; 8] {
+            let a = self.to_array();
+            let mut c = [0u8; 8];
+            for l in 0..8 {
+                c[l] = a[l] as u8;
+            }
+            c
+        }
+        #[inline(always)]
+        fn any(m: M8) -> bool {
+            m.0 != 0
         }
     }
 }
