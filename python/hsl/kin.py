@@ -251,7 +251,7 @@ def leg_ik(
     branches, returns the one within the joint limits nearest ``near`` (``(6,)`` for all rows or
     ``(N, 6)`` per row [rad]; default the zero pose), wrapped angle distance. ``on_error``:
     ``"mask"`` (report failures in ``ok`` / ``status``) or ``"raise"`` (raise the first failed
-    row's exception). ``threads``: OS threads for a batch with one reference (default: all cores).
+    row's exception). ``threads``: OS threads for the batch (default: all cores; batches under 4096 rows use one).
     """
     rows, single = _rows(chest_from_sole, (4, 4), "chest_from_sole")
     refs = _refs(near, 6, rows.shape[0])

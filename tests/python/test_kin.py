@@ -119,6 +119,26 @@ def test_per_row_reference_selects_the_branch(rng):
     np.testing.assert_array_equal(r0.q, r1.q)
 
 
+def test_threaded_batches_equal_one_thread(rng):
+    # 9001 rows: above the threading threshold, a partial last SIMD block, references per row and shared
+    q = random_q(rng, "r_leg", 9001)
+    pose = kin.leg_fk(q)
+    pose[::97, 0, 3] += 1.0  # some unreachable rows
+    near = q + rng.normal(0.0, 0.2, size=q.shape)
+    for ref in (near, q[0]):
+        one = kin.leg_ik(pose, near=ref, threads=1)
+        two = kin.leg_ik(pose, near=ref, threads=2)
+        np.testing.assert_array_equal(one.q, two.q)
+        np.testing.assert_array_equal(one.status, two.status)
+        assert (one.status[::97] == kin.IkStatus.UNREACHABLE).all()
+        assert one.ok.sum() > 8000
+    # with per-row references near the true angles, the nearest branch is the configuration itself
+    r = kin.leg_ik(pose, near=q, threads=2)
+    good = np.ones(len(q), bool)
+    good[::97] = False
+    assert np.abs(wrap(r.q[good] - q[good])).max() < 1e-9
+
+
 def test_failures_are_reported_per_row():
     good = kin.leg_fk(np.array([0.0, 0.0, -0.4, 0.8, 0.4, 0.0]))
     far = good.copy()

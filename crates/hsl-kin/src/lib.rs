@@ -21,8 +21,11 @@
 //! - Whole-robot FK runs a program precompiled at load time: right-angle D-H twists become signed column swaps,
 //!   each frame is four 4-lane columns (one AVX register each in the AVX2 build), and
 //!   [`RobotModel::forward_all_rowmajor`] writes the (F, 4, 4) buffer in place.
-//! - The batched leg IK picks the nearest branch straight from the per-branch lanes of the closed form
-//!   (bit-identical to [`IkSolutions::nearest`] / [`IkSolutions::least_violating`] over the full result).
+//! - The batched leg IK ([`LegIk::solve_batch_flat`], [`LegIk::solve_batch_flat_refs`] with one reference per
+//!   row) solves one target per SIMD lane: 8 per instruction with AVX-512, 4 with AVX2, through the same generic
+//!   closed form as the per-target solver, so each row is bit for bit what [`IkSolutions::nearest`] /
+//!   [`IkSolutions::least_violating`] give for that target's full result (`HSL_KIN_NO_AVX512=1` selects the AVX2
+//!   build). The portable build computes the same bits with libm's fused multiply-add, slowly.
 //! - `examples/icount.rs` is the instruction-count / fastest-round timing harness used to guide the kernels
 //!   (`valgrind --tool=callgrind`; instruction counts do not depend on the machine's load).
 //! - Never NaN, never a panic: every failure is a [`KinError`] variant (unreachable and by how much, singular,

@@ -258,7 +258,7 @@ impl PyKinematics {
 
     /// Leg IK, nearest within-limits branch: targets (N, 16) row-major `chest_from_sole` [m], q_ref (1, 6) or
     /// (N, 6) [rad] -> (q (N, 6) [rad], status (N,) uint8). With `raise_errors`, raises the typed error of the
-    /// first failed row instead. `threads` splits a batch with one reference row over OS threads.
+    /// first failed row instead. `threads` splits the batch over OS threads (one below 4096 rows).
     #[pyo3(signature = (side, targets, q_ref, raise_errors=false, threads=None))]
     fn leg_ik<'py>(
         &self,
