@@ -26,6 +26,9 @@ cargo clippy --all-targets --locked -- -D warnings
 step "cargo test"
 cargo test --locked
 
+step "cargo test -p hsl-kin --features parallel (the threaded batch API)"
+cargo test --locked -p hsl-kin --features parallel
+
 if [ -f pyproject.toml ]; then
   # hsl-py is not a default member (a bare `cargo test` needs no Python): lint it by name (its
   # dependencies are linted by the step above; --no-deps keeps this one to the binding). pyo3's build

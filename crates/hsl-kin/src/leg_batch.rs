@@ -1,4 +1,5 @@
-//! The batched leg IK kernel: `V::LANES` targets per block (4 with AVX2, 8 with AVX-512), one per SIMD lane.
+//! The batched leg IK kernel: `V::LANES` targets per block (4 with AVX2, 16 = two registers of 8 with AVX-512),
+//! one per SIMD lane.
 //!
 //! Every step of the per-target solve (input check, closed form, all 8 branches, joint limits, nearest-branch
 //! choice) runs on blocks of rows in lock step, through the same generic code as the per-target solver
@@ -13,7 +14,7 @@ use crate::pose::ROTATION_TOLERANCE;
 use crate::real::{Block, Real, build};
 
 /// The most rows per block of any build (the block buffers' size).
-pub(crate) const W: usize = 8;
+pub(crate) const W: usize = 16;
 
 /// The branch-choice reference of a batch: one for every row, or one per row (N x 6, row-major).
 #[derive(Clone, Copy)]
@@ -91,7 +92,7 @@ impl LegIk {
         m: &[V; 16],
         q_ref: &[V; 6],
         short_ref: bool,
-    ) -> ([V; 6], [u8; W]) {
+    ) -> ([V; 6], [u8; 16]) {
         let c = V::splat;
         // Input check, as `RawPose::from_rowmajor` does it: finiteness, then rigidity.
         let mut z = c(0.0);

@@ -310,7 +310,8 @@ impl LegIk {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
     fn blocks_avx512(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
-        self.batch_blocks::<crate::real::avx512::F8>(targets, refs, out, status)
+        // two 8-lane blocks interleaved (16 rows): the closed form's dependency chains overlap
+        self.batch_blocks::<crate::real::avx512::F8x2>(targets, refs, out, status)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -734,7 +735,8 @@ mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// The AVX2+FMA build and the portable build agree (FMA only changes rounding).
+    /// The AVX2+FMA build and the portable build agree (the same IEEE operations; the explicit fused multiply-adds
+    /// are exact in both).
     #[test]
     fn simd_and_portable_builds_agree() {
         let model = RobotModel::builtin().unwrap();

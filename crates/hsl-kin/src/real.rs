@@ -306,7 +306,7 @@ mod tests {
 
 /// A block of lanes the batch kernels load rows into and store rows from (the SIMD transposes).
 pub(crate) trait Block: Real {
-    /// Lanes per block (at most 8).
+    /// Lanes per block (at most 16).
     const LANES: usize;
     /// `LANES` consecutive row-major rows of 16 values as 16 columns (column i lane l = `rows[16 l + i]`).
     fn load_rows16(rows: &[f64]) -> [Self; 16];
@@ -315,7 +315,7 @@ pub(crate) trait Block: Real {
     /// 6 columns as `LANES` consecutive rows of 6 values.
     fn store_rows6(cols: &[Self; 6], out: &mut [f64]);
     /// Lane values (small non-negative integers) as bytes; the first `LANES` are valid.
-    fn codes(self) -> [u8; 8];
+    fn codes(self) -> [u8; 16];
     /// Whether any lane of a mask is set.
     fn any(m: Self::Mask) -> bool;
 }
@@ -350,8 +350,8 @@ impl Block for Lanes<4> {
         }
     }
     #[inline(always)]
-    fn codes(self) -> [u8; 8] {
-        let mut c = [0u8; 8];
+    fn codes(self) -> [u8; 16] {
+        let mut c = [0u8; 16];
         for l in 0..4 {
             c[l] = self.0[l] as u8;
         }
@@ -589,9 +589,9 @@ pub(crate) mod avx2 {
             }
         }
         #[inline(always)]
-        fn codes(self) -> [u8; 8] {
+        fn codes(self) -> [u8; 16] {
             let a = self.to_array();
-            let mut c = [0u8; 8];
+            let mut c = [0u8; 16];
             for l in 0..4 {
                 c[l] = a[l] as u8;
             }
@@ -831,9 +831,9 @@ pub(crate) mod avx512 {
             }
         }
         #[inline(always)]
-        fn codes(self) -> [u8; 8] {
+        fn codes(self) -> [u8; 16] {
             let a = self.to_array();
-            let mut c = [0u8; 8];
+            let mut c = [0u8; 16];
             for l in 0..8 {
                 c[l] = a[l] as u8;
             }
@@ -842,6 +842,145 @@ pub(crate) mod avx512 {
         #[inline(always)]
         fn any(m: M8) -> bool {
             m.0 != 0
+        }
+    }
+
+    /// Two independent 8-lane blocks processed in lock step (16 rows per block): twice the instruction-level
+    /// parallelism for the long dependency chains of the closed form.
+    #[derive(Clone, Copy)]
+    pub(crate) struct F8x2(pub F8, pub F8);
+    /// The masks of an [`F8x2`].
+    #[derive(Clone, Copy)]
+    pub(crate) struct M8x2(pub M8, pub M8);
+
+    macro_rules! op2 {
+        ($tr:ident, $f:ident, $ty:ident) => {
+            impl $tr for $ty {
+                type Output = $ty;
+                #[inline(always)]
+                fn $f(self, o: $ty) -> $ty {
+                    $ty(self.0.$f(o.0), self.1.$f(o.1))
+                }
+            }
+        };
+    }
+    op2!(Add, add, F8x2);
+    op2!(Sub, sub, F8x2);
+    op2!(Mul, mul, F8x2);
+    op2!(Div, div, F8x2);
+    op2!(BitAnd, bitand, M8x2);
+    op2!(BitOr, bitor, M8x2);
+    impl Neg for F8x2 {
+        type Output = F8x2;
+        #[inline(always)]
+        fn neg(self) -> F8x2 {
+            F8x2(-self.0, -self.1)
+        }
+    }
+    impl Not for M8x2 {
+        type Output = M8x2;
+        #[inline(always)]
+        fn not(self) -> M8x2 {
+            M8x2(!self.0, !self.1)
+        }
+    }
+
+    impl Real for F8x2 {
+        type Mask = M8x2;
+        #[inline(always)]
+        fn splat(v: f64) -> F8x2 {
+            F8x2(F8::splat(v), F8::splat(v))
+        }
+        #[inline(always)]
+        fn mask_splat(b: bool) -> M8x2 {
+            M8x2(F8::mask_splat(b), F8::mask_splat(b))
+        }
+        #[inline(always)]
+        fn sqrt(self) -> F8x2 {
+            F8x2(self.0.sqrt(), self.1.sqrt())
+        }
+        #[inline(always)]
+        fn mul_add(self, a: F8x2, b: F8x2) -> F8x2 {
+            F8x2(self.0.mul_add(a.0, b.0), self.1.mul_add(a.1, b.1))
+        }
+        #[inline(always)]
+        fn abs(self) -> F8x2 {
+            F8x2(self.0.abs(), self.1.abs())
+        }
+        #[inline(always)]
+        fn copysign(self, s: F8x2) -> F8x2 {
+            F8x2(self.0.copysign(s.0), self.1.copysign(s.1))
+        }
+        #[inline(always)]
+        fn gt(self, o: F8x2) -> M8x2 {
+            M8x2(self.0.gt(o.0), self.1.gt(o.1))
+        }
+        #[inline(always)]
+        fn ge(self, o: F8x2) -> M8x2 {
+            M8x2(self.0.ge(o.0), self.1.ge(o.1))
+        }
+        #[inline(always)]
+        fn lt(self, o: F8x2) -> M8x2 {
+            M8x2(self.0.lt(o.0), self.1.lt(o.1))
+        }
+        #[inline(always)]
+        fn le(self, o: F8x2) -> M8x2 {
+            M8x2(self.0.le(o.0), self.1.le(o.1))
+        }
+        #[inline(always)]
+        fn is_nan(self) -> M8x2 {
+            M8x2(self.0.is_nan(), self.1.is_nan())
+        }
+        #[inline(always)]
+        fn select(m: M8x2, a: F8x2, b: F8x2) -> F8x2 {
+            F8x2(F8::select(m.0, a.0, b.0), F8::select(m.1, a.1, b.1))
+        }
+    }
+
+    impl Block for F8x2 {
+        const LANES: usize = 16;
+        #[inline(always)]
+        fn load_rows16(rows: &[f64]) -> [F8x2; 16] {
+            let (a, b) = rows.split_at(128);
+            let (a, b) = (F8::load_rows16(a), F8::load_rows16(b));
+            let mut m = [F8x2::splat(0.0); 16];
+            for i in 0..16 {
+                m[i] = F8x2(a[i], b[i]);
+            }
+            m
+        }
+        #[inline(always)]
+        fn load_rows6(rows: &[f64]) -> [F8x2; 6] {
+            let (a, b) = rows.split_at(48);
+            let (a, b) = (F8::load_rows6(a), F8::load_rows6(b));
+            let mut m = [F8x2::splat(0.0); 6];
+            for j in 0..6 {
+                m[j] = F8x2(a[j], b[j]);
+            }
+            m
+        }
+        #[inline(always)]
+        fn store_rows6(cols: &[F8x2; 6], out: &mut [f64]) {
+            let (a, b) = out.split_at_mut(48);
+            let mut ca = [F8::splat(0.0); 6];
+            let mut cb = ca;
+            for j in 0..6 {
+                (ca[j], cb[j]) = (cols[j].0, cols[j].1);
+            }
+            F8::store_rows6(&ca, a);
+            F8::store_rows6(&cb, b);
+        }
+        #[inline(always)]
+        fn codes(self) -> [u8; 16] {
+            let (a, b) = (self.0.codes(), self.1.codes());
+            let mut c = [0u8; 16];
+            c[..8].copy_from_slice(&a[..8]);
+            c[8..].copy_from_slice(&b[..8]);
+            c
+        }
+        #[inline(always)]
+        fn any(m: M8x2) -> bool {
+            F8::any(m.0) || F8::any(m.1)
         }
     }
 }

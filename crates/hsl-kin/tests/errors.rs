@@ -461,4 +461,39 @@ fn parallel_batch_matches_serial_batch() {
         assert_eq!(s1, s2);
     }
     assert!(s1.contains(&(IkStatus::Unreachable as u8)));
+    // one reference per row: the threaded split hands each thread its rows' references
+    let refs: Vec<f64> = (0..6 * n).map(|_| rng.random_range(-3.0..3.0)).collect();
+    ik.solve_batch_flat_refs(&flat, &refs, &mut o1, &mut s1)
+        .unwrap();
+    for threads in [1, 2, 3, 7] {
+        ik.solve_batch_flat_refs_par(&flat, &refs, &mut o2, &mut s2, threads)
+            .unwrap();
+        assert_eq!(o1, o2);
+        assert_eq!(s1, s2);
+    }
+    // row by row with the shared-reference API gives the same
+    for k in (0..n).step_by(37) {
+        let (mut o, mut s) = ([0.0; 6], [0u8; 1]);
+        let r: &[f64; 6] = refs[6 * k..6 * k + 6].try_into().unwrap();
+        ik.solve_batch_flat(&flat[16 * k..16 * k + 16], r, &mut o, &mut s)
+            .unwrap();
+        assert_eq!(&o[..], &o1[6 * k..6 * k + 6]);
+        assert_eq!(s[0], s1[k]);
+    }
+    // a reference array of the wrong length is a typed error, serial or threaded
+    for e in [
+        ik.solve_batch_flat_refs(&flat, &refs[..6 * n - 1], &mut o1, &mut s1),
+        ik.solve_batch_flat_refs_par(&flat, &refs[6..], &mut o1, &mut s1, 2),
+    ] {
+        assert!(
+            matches!(
+                e,
+                Err(KinError::BadLength {
+                    what: "q_refs (N*6)",
+                    ..
+                })
+            ),
+            "{e:?}"
+        );
+    }
 }
