@@ -13,7 +13,8 @@ use crate::dh_chain::DhChain;
 use crate::error::KinError;
 use crate::fast_math::atan2;
 use crate::ik_solutions::{
-    ArmSolutions, IkStatus, JointMap, RawFail, batch_row, branch_from_theta, pick_nearest,
+    ArmSolutions, IkStatus, JointMap, RawFail, batch_row, branch_from_theta, flat_batch,
+    pick_nearest,
 };
 use crate::leg_ik::{OVERFLOW, REACH_TOLERANCE, SINGULAR_TOLERANCE, check_batch, detect_avx2_fma};
 use crate::pose::RawPose;
@@ -124,24 +125,25 @@ impl ArmIk {
         out: &mut [f64],
         status: &mut [u8],
     ) -> Result<(), KinError> {
-        let n = status.len();
-        if targets.len() != 3 * n || out.len() != 3 * n {
-            return Err(KinError::BadLength {
-                what: "targets/out (N*3)",
-                expected: 3 * n,
-                got: targets.len(),
-            });
-        }
-        for ((t, o), s) in targets
-            .chunks_exact(3)
-            .zip(out.chunks_exact_mut(3))
-            .zip(status.iter_mut())
-        {
-            let t: &[f64; 3] = t.try_into().expect("chunk of 3");
-            let o: &mut [f64; 3] = o.try_into().expect("chunk of 3");
-            *s = batch_row(self.solve_raw(t), q_ref, o) as u8;
-        }
-        Ok(())
+        self.solve_batch_flat_refs(targets, q_ref, out, status)
+    }
+
+    /// [`ArmIk::solve_batch_flat`] with one reference per row: `q_refs` is (N, 3), or (3,) for all rows.
+    pub fn solve_batch_flat_refs(
+        &self,
+        targets: &[f64],
+        q_refs: &[f64],
+        out: &mut [f64],
+        status: &mut [u8],
+    ) -> Result<(), KinError> {
+        flat_batch::<3, 3, 4>(
+            targets,
+            q_refs,
+            out,
+            status,
+            ["targets (N*3)", "out (N*3)", "q_refs (3 or N*3)"],
+            |t| self.solve_raw(t),
+        )
     }
 
     /// The solver proper; dispatches to an AVX2+FMA build of the same code when the CPU has it.

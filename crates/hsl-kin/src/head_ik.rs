@@ -12,7 +12,8 @@ use crate::dh_chain::DhChain;
 use crate::error::KinError;
 use crate::fast_math::atan2;
 use crate::ik_solutions::{
-    HeadSolutions, IkStatus, JointMap, RawFail, batch_row, branch_from_theta, pick_nearest,
+    HeadSolutions, IkStatus, JointMap, RawFail, batch_row, branch_from_theta, flat_batch,
+    pick_nearest,
 };
 use crate::leg_ik::{OVERFLOW, SINGULAR_TOLERANCE, check_batch, detect_avx2_fma};
 use crate::pose::RawPose;
@@ -117,31 +118,25 @@ impl HeadIk {
         out: &mut [f64],
         status: &mut [u8],
     ) -> Result<(), KinError> {
-        let n = status.len();
-        if targets.len() != 3 * n {
-            return Err(KinError::BadLength {
-                what: "targets (N*3)",
-                expected: 3 * n,
-                got: targets.len(),
-            });
-        }
-        if out.len() != 2 * n {
-            return Err(KinError::BadLength {
-                what: "out (N*2)",
-                expected: 2 * n,
-                got: out.len(),
-            });
-        }
-        for ((t, o), s) in targets
-            .chunks_exact(3)
-            .zip(out.chunks_exact_mut(2))
-            .zip(status.iter_mut())
-        {
-            let t: &[f64; 3] = t.try_into().expect("chunk of 3");
-            let o: &mut [f64; 2] = o.try_into().expect("chunk of 2");
-            *s = batch_row(self.solve_raw(t), q_ref, o) as u8;
-        }
-        Ok(())
+        self.look_at_batch_flat_refs(targets, q_ref, out, status)
+    }
+
+    /// [`HeadIk::look_at_batch_flat`] with one reference per row: `q_refs` is (N, 2), or (2,) for all rows.
+    pub fn look_at_batch_flat_refs(
+        &self,
+        targets: &[f64],
+        q_refs: &[f64],
+        out: &mut [f64],
+        status: &mut [u8],
+    ) -> Result<(), KinError> {
+        flat_batch::<3, 2, 2>(
+            targets,
+            q_refs,
+            out,
+            status,
+            ["targets (N*3)", "out (N*2)", "q_refs (2 or N*2)"],
+            |t| self.solve_raw(t),
+        )
     }
 
     /// The solver proper; dispatches to an AVX2+FMA build of the same code when the CPU has it.

@@ -496,3 +496,47 @@ pub(crate) fn batch_row<const N: usize, const B: usize>(
         }
     }
 }
+
+/// A flat batch over rows: `targets` (N, I), `q_refs` one reference (K values) or one per row (N, K), `out`
+/// (N, K), `status` (N,) as `u8` codes; each row is `solve`d and reduced by [`batch_row`]. `what` names the
+/// targets, out and references buffers in a [`KinError::BadLength`].
+pub(crate) fn flat_batch<const I: usize, const K: usize, const B: usize>(
+    targets: &[f64],
+    q_refs: &[f64],
+    out: &mut [f64],
+    status: &mut [u8],
+    what: [&'static str; 3],
+    solve: impl Fn(&[f64; I]) -> Result<IkSolutions<K, B>, RawFail>,
+) -> Result<(), KinError> {
+    let n = status.len();
+    let bad = |what, expected, got| {
+        Err(KinError::BadLength {
+            what,
+            expected,
+            got,
+        })
+    };
+    if targets.len() != I * n {
+        return bad(what[0], I * n, targets.len());
+    }
+    if out.len() != K * n {
+        return bad(what[1], K * n, out.len());
+    }
+    if q_refs.len() != K && q_refs.len() != K * n {
+        return bad(what[2], K * n, q_refs.len());
+    }
+    let one = q_refs.len() == K;
+    for (k, ((t, o), s)) in targets
+        .chunks_exact(I)
+        .zip(out.chunks_exact_mut(K))
+        .zip(status.iter_mut())
+        .enumerate()
+    {
+        let t: &[f64; I] = t.try_into().expect("chunk of I");
+        let o: &mut [f64; K] = o.try_into().expect("chunk of K");
+        let r = if one { 0 } else { k };
+        let q_ref: &[f64; K] = q_refs[K * r..K * r + K].try_into().expect("K values");
+        *s = batch_row(solve(t), q_ref, o) as u8;
+    }
+    Ok(())
+}

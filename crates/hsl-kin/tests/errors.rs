@@ -355,6 +355,68 @@ fn flat_batch_matches_scalar_nearest() {
 }
 
 #[test]
+fn arm_and_head_batches_take_one_reference_per_row() {
+    let m = model();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let n = 500;
+    // hand and look-at targets around the robot, some out of reach
+    let t: Vec<f64> = (0..3 * n).map(|_| rng.random_range(-0.4..0.4)).collect();
+    let arm = m.arm(Side::Left);
+    let r3: Vec<f64> = (0..3 * n).map(|_| rng.random_range(-3.0..3.0)).collect();
+    let (mut o, mut s) = (vec![0.0; 3 * n], vec![0u8; n]);
+    arm.solve_batch_flat_refs(&t, &r3, &mut o, &mut s).unwrap();
+    let head = m.head();
+    let r2: Vec<f64> = (0..2 * n).map(|_| rng.random_range(-3.0..3.0)).collect();
+    let (mut oh, mut sh) = (vec![0.0; 2 * n], vec![0u8; n]);
+    head.look_at_batch_flat_refs(&t, &r2, &mut oh, &mut sh)
+        .unwrap();
+    for k in 0..n {
+        let (mut o1, mut s1) = ([0.0; 3], [0u8]);
+        let q: &[f64; 3] = r3[3 * k..3 * k + 3].try_into().unwrap();
+        arm.solve_batch_flat(&t[3 * k..3 * k + 3], q, &mut o1, &mut s1)
+            .unwrap();
+        assert_eq!(
+            (&o1[..], s1[0]),
+            (&o[3 * k..3 * k + 3], s[k]),
+            "arm row {k}"
+        );
+        let (mut o2, mut s2) = ([0.0; 2], [0u8]);
+        let q: &[f64; 2] = r2[2 * k..2 * k + 2].try_into().unwrap();
+        head.look_at_batch_flat(&t[3 * k..3 * k + 3], q, &mut o2, &mut s2)
+            .unwrap();
+        assert_eq!(
+            (&o2[..], s2[0]),
+            (&oh[2 * k..2 * k + 2], sh[k]),
+            "head row {k}"
+        );
+    }
+    assert!(s.contains(&(IkStatus::Ok as u8)) && s.contains(&(IkStatus::Unreachable as u8)));
+    // the references must be one row or one per row
+    let e = arm.solve_batch_flat_refs(&t, &r3[..6], &mut o, &mut s);
+    assert!(
+        matches!(
+            e,
+            Err(KinError::BadLength {
+                what: "q_refs (3 or N*3)",
+                ..
+            })
+        ),
+        "{e:?}"
+    );
+    let e = head.look_at_batch_flat_refs(&t, &r2[..4], &mut oh, &mut sh);
+    assert!(
+        matches!(
+            e,
+            Err(KinError::BadLength {
+                what: "q_refs (2 or N*2)",
+                ..
+            })
+        ),
+        "{e:?}"
+    );
+}
+
+#[test]
 fn parse_errors_are_typed() {
     assert!(matches!(
         parse_chains("chain = 3", "x.toml"),

@@ -328,23 +328,8 @@ impl PyKinematics {
         let qr = refs::<3>(&q_ref, n, "q_ref")?;
         let mut out = vec![0.0; 3 * n];
         let mut status = vec![0u8; n];
-        py.detach(|| -> Result<(), KinError> {
-            if qr.len() == 3 {
-                arm.solve_batch_flat(t, &ref_row::<3>(qr, 0), &mut out, &mut status)
-            } else {
-                for i in 0..n {
-                    let r = ref_row::<3>(qr, i);
-                    arm.solve_batch_flat(
-                        &t[3 * i..3 * i + 3],
-                        &r,
-                        &mut out[3 * i..3 * i + 3],
-                        &mut status[i..=i],
-                    )?;
-                }
-                Ok(())
-            }
-        })
-        .map_err(|e| errors::kin_err(py, &e, None))?;
+        py.detach(|| arm.solve_batch_flat_refs(t, qr, &mut out, &mut status))
+            .map_err(|e| errors::kin_err(py, &e, None))?;
         if raise_errors && let Some(i) = first_bad(&status) {
             let p = Point3::new(t[3 * i], t[3 * i + 1], t[3 * i + 2]);
             if let Err(e) = arm.solve_nearest(&p, &ref_row::<3>(qr, i)) {
@@ -383,23 +368,8 @@ impl PyKinematics {
         let qr = refs::<2>(&q_ref, n, "q_ref")?;
         let mut out = vec![0.0; 2 * n];
         let mut status = vec![0u8; n];
-        py.detach(|| -> Result<(), KinError> {
-            if qr.len() == 2 {
-                head.look_at_batch_flat(t, &ref_row::<2>(qr, 0), &mut out, &mut status)
-            } else {
-                for i in 0..n {
-                    let r = ref_row::<2>(qr, i);
-                    head.look_at_batch_flat(
-                        &t[3 * i..3 * i + 3],
-                        &r,
-                        &mut out[2 * i..2 * i + 2],
-                        &mut status[i..=i],
-                    )?;
-                }
-                Ok(())
-            }
-        })
-        .map_err(|e| errors::kin_err(py, &e, None))?;
+        py.detach(|| head.look_at_batch_flat_refs(t, qr, &mut out, &mut status))
+            .map_err(|e| errors::kin_err(py, &e, None))?;
         if raise_errors && let Some(i) = first_bad(&status) {
             let p = Point3::new(t[3 * i], t[3 * i + 1], t[3 * i + 2]);
             if let Err(e) = head.look_at_nearest(&p, &ref_row::<2>(qr, i)) {
