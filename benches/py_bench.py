@@ -4,7 +4,9 @@
 
 1. Batched leg IK from Python: N sole poses (numpy in) -> N joint vectors + status (numpy out),
    nearest branch to one reference, over all cores; median over repeats, in M solves/s. Also the
-   single-threaded figure and the batched FK for comparison.
+   single-threaded figure, the figures with preallocated ``out=`` arrays (no fresh 48 MB result
+   array per call, whose first-touch page faults cost about a third of the time here), and the
+   batched FK for comparison.
 2. Sim.step(1) per-call overhead: the median time of one `sim.step(1)` call from Python against the
    time per step inside one `sim.step(n)` call (the Rust step loop, no Python in between), on the
    same deterministic trajectory. The difference is what crossing into Python costs per call; as it
@@ -51,9 +53,14 @@ def bench_ik(n, repeats):
     cpu = []
     t_1 = median_time(lambda: kin.leg_ik(poses, near=ref, threads=1), repeats, cpu)
     t_all = median_time(lambda: kin.leg_ik(poses, near=ref), repeats)
+    q_out, st_out = np.empty((n, 6)), np.empty(n, dtype=np.uint8)
+    t_out = median_time(lambda: kin.leg_ik(poses, near=ref, out=(q_out, st_out)), repeats)
+    t_out1 = median_time(lambda: kin.leg_ik(poses, near=ref, threads=1, out=(q_out, st_out)), repeats)
     print(f"leg FK, batched (1 thread):        {n / t_fk / 1e6:7.2f} M/s   (median of {repeats}, N = {n})")
     print(f"leg IK, batched, 1 thread:         {n / t_1 / 1e6:7.2f} M solves/s")
     print(f"leg IK, batched, all cores:        {n / t_all / 1e6:7.2f} M solves/s")
+    print(f"leg IK, batched, out= arrays, 1 thread: {n / t_out1 / 1e6:5.2f} M solves/s   (results written in place)")
+    print(f"leg IK, batched, out= arrays, all cores:{n / t_out / 1e6:6.2f} M solves/s")
     print(f"leg IK, 1 thread, per CPU second:  {n / cpu[0] / 1e6:7.2f} M solves/s   (independent of other load)")
     print(f"machine load average during the run: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
 

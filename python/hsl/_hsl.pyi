@@ -242,9 +242,17 @@ class Kinematics:
     def forward_all(self, q: _F64) -> _F64:
         """``chest_from_frame`` (N, F, 4, 4) [m] of every frame for q (N, 20) [rad]."""
     def leg_ik(
-        self, side: str, targets: _F64, q_ref: _F64, raise_errors: bool = False, threads: Optional[int] = None
+        self,
+        side: str,
+        targets: _F64,
+        q_ref: _F64,
+        raise_errors: bool = False,
+        threads: Optional[int] = None,
+        q_out: Optional[_F64] = None,
+        status_out: Optional[_U8] = None,
     ) -> Tuple[_F64, _U8]:
-        """Leg IK: targets (N, 16) [m], q_ref (1, 6) or (N, 6) [rad] -> (q (N, 6) [rad], status (N,))."""
+        """Leg IK: targets (N, 16) [m], q_ref (1, 6) or (N, 6) [rad] -> (q (N, 6) [rad], status (N,)),
+        written into ``q_out`` / ``status_out`` when given."""
     def leg_ik_all(self, side: str, targets: _F64) -> Tuple[_F64, _Bool, _U8, _U8]:
         """Every leg branch: -> (q (N, 8, 6) [rad], within_limits (N, 8), count (N,), status (N,))."""
     def arm_ik(self, side: str, targets: _F64, q_ref: _F64, raise_errors: bool = False) -> Tuple[_F64, _U8]:

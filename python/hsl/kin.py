@@ -244,6 +244,7 @@ def leg_ik(
     on_error: str = "mask",
     threads: Optional[int] = None,
     model: Optional[Kinematics] = None,
+    out: Optional[Tuple[np.ndarray, np.ndarray]] = None,
 ) -> IkResult:
     """Inverse kinematics of a leg: the 6 joint angles [rad] that put the sole at ``chest_from_sole``.
 
@@ -252,10 +253,18 @@ def leg_ik(
     ``(N, 6)`` per row [rad]; default the zero pose), wrapped angle distance. ``on_error``:
     ``"mask"`` (report failures in ``ok`` / ``status``) or ``"raise"`` (raise the first failed
     row's exception). ``threads``: OS threads for the batch (default: all cores; batches under 4096 rows use one).
+    ``out``: ``(q, status)`` arrays to write the result into instead of new ones, ``(N, 6)`` float64 and
+    ``(N,)`` uint8, C-contiguous (a batch solved again and again then allocates nothing but ``ok``).
     """
     rows, single = _rows(chest_from_sole, (4, 4), "chest_from_sole")
     refs = _refs(near, 6, rows.shape[0])
-    q, status = (model or default_model()).leg_ik(_side(side), rows, refs, _on_error(on_error), threads)
+    m = model or default_model()
+    if out is None:
+        q, status = m.leg_ik(_side(side), rows, refs, _on_error(on_error), threads)
+    else:
+        if single:
+            raise ValueError("out: only for a batch of (N, 4, 4) targets")
+        q, status = m.leg_ik(_side(side), rows, refs, _on_error(on_error), threads, out[0], out[1])
     return _result(q, status, single)
 
 

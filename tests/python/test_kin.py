@@ -139,6 +139,25 @@ def test_threaded_batches_equal_one_thread(rng):
     assert np.abs(wrap(r.q[good] - q[good])).max() < 1e-9
 
 
+def test_leg_ik_writes_into_given_arrays(rng):
+    q = random_q(rng, "r_leg", 5000)
+    pose = kin.leg_fk(q)
+    fresh = kin.leg_ik(pose, near=q)
+    q_out = np.full((len(q), 6), np.nan)
+    st_out = np.full(len(q), 255, dtype=np.uint8)
+    r = kin.leg_ik(pose, near=q, out=(q_out, st_out))
+    assert r.q is q_out and r.status is st_out
+    np.testing.assert_array_equal(q_out, fresh.q)
+    np.testing.assert_array_equal(st_out, fresh.status)
+    assert r.ok.all()
+    with pytest.raises(ValueError, match="out"):
+        kin.leg_ik(pose, out=(np.zeros((len(q), 5)), st_out))
+    with pytest.raises(ValueError, match="contiguous"):
+        kin.leg_ik(pose, out=(np.zeros((len(q), 12))[:, ::2], st_out))
+    with pytest.raises(ValueError, match="out"):
+        kin.leg_ik(pose[0], out=(q_out[:1], st_out[:1]))
+
+
 def test_failures_are_reported_per_row():
     good = kin.leg_fk(np.array([0.0, 0.0, -0.4, 0.8, 0.4, 0.0]))
     far = good.copy()

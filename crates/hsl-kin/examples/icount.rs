@@ -75,6 +75,30 @@ fn run(
                 black_box(&out);
             }
         }
+        #[cfg(feature = "parallel")]
+        "legbig1" | "legbig2" => {
+            // n rows at once (out of cache, as a numpy batch is), over 1 or 2 threads: prints its own median of
+            // 15 calls, each with freshly allocated outputs (as the Python binding does)
+            let big: Vec<f64> = flat.iter().copied().cycle().take(16 * n).collect();
+            let threads = if mode == "legbig2" { 2 } else { 1 };
+            let mut times: Vec<f64> = (0..15)
+                .map(|_| {
+                    let t0 = std::time::Instant::now();
+                    let mut out = vec![0.0; 6 * n];
+                    let mut st = vec![0u8; n];
+                    ik.solve_batch_flat_par(black_box(&big), q_ref, &mut out, &mut st, threads)
+                        .unwrap();
+                    black_box(&out);
+                    t0.elapsed().as_secs_f64()
+                })
+                .collect();
+            times.sort_by(f64::total_cmp);
+            println!(
+                "{mode}: {n} rows, {threads} thread(s): median {:.1} ns/row = {:.1} M/s",
+                times[7] / n as f64 * 1e9,
+                n as f64 / times[7] / 1e6
+            );
+        }
         "fkrow" => {
             let lim = model.joint_limits();
             let q: [f64; NUM_JOINTS] = std::array::from_fn(|i| 0.5 * (lim[i].0 + lim[i].1));

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use hsl_kin::{ChainId, IkStatus, KinError, NUM_JOINTS, RobotModel, Side};
 use nalgebra::{IsometryMatrix3, Matrix3, Point3, Rotation3, Translation3};
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -258,8 +258,11 @@ impl PyKinematics {
 
     /// Leg IK, nearest within-limits branch: targets (N, 16) row-major `chest_from_sole` [m], q_ref (1, 6) or
     /// (N, 6) [rad] -> (q (N, 6) [rad], status (N,) uint8). With `raise_errors`, raises the typed error of the
-    /// first failed row instead. `threads` splits the batch over OS threads (one below 4096 rows).
-    #[pyo3(signature = (side, targets, q_ref, raise_errors=false, threads=None))]
+    /// first failed row instead. `threads` splits the batch over OS threads (one below 4096 rows). `q_out` (N, 6)
+    /// float64 and `status_out` (N,) uint8, C-contiguous, receive the results in place (and are returned)
+    /// instead of new arrays.
+    #[pyo3(signature = (side, targets, q_ref, raise_errors=false, threads=None, q_out=None, status_out=None))]
+    #[allow(clippy::too_many_arguments)]
     fn leg_ik<'py>(
         &self,
         py: Python<'py>,
@@ -268,34 +271,77 @@ impl PyKinematics {
         q_ref: PyReadonlyArray2<'py, f64>,
         raise_errors: bool,
         threads: Option<usize>,
+        q_out: Option<Bound<'py, PyArray2<f64>>>,
+        status_out: Option<Bound<'py, PyArray1<u8>>>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let s = self::side(side)?;
         let t = flat(&targets, 16, "targets")?;
         let n = t.len() / 16;
         let qr = refs::<6>(&q_ref, n, "q_ref")?;
         let leg = self.model.leg(s);
-        let mut out = vec![0.0; 6 * n];
-        let mut status = vec![0u8; n];
         let threads =
             threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()));
         // below a few thousand rows, a thread costs more than it saves
         let threads = if n >= 4096 { threads } else { 1 };
-        py.detach(|| -> Result<(), KinError> {
-            if qr.len() == 6 {
-                let r: &[f64; 6] = qr.try_into().expect("6 angles");
-                leg.solve_batch_flat_par(t, r, &mut out, &mut status, threads)
-            } else {
-                leg.solve_batch_flat_refs_par(t, qr, &mut out, &mut status, threads)
+        // solves into the buffers; returns the first failed row when the call raises on errors
+        let solve = |out: &mut [f64], status: &mut [u8]| -> PyResult<Option<usize>> {
+            py.detach(|| -> Result<(), KinError> {
+                if qr.len() == 6 {
+                    let r: &[f64; 6] = qr.try_into().expect("6 angles");
+                    leg.solve_batch_flat_par(t, r, out, status, threads)
+                } else {
+                    leg.solve_batch_flat_refs_par(t, qr, out, status, threads)
+                }
+            })
+            .map_err(|e| errors::kin_err(py, &e, None))?;
+            Ok(if raise_errors { first_bad(status) } else { None })
+        };
+        let bad;
+        let (q, st): (Bound<'py, PyAny>, Bound<'py, PyAny>) = match (q_out, status_out) {
+            (None, None) => {
+                let mut out = vec![0.0; 6 * n];
+                let mut status = vec![0u8; n];
+                bad = solve(&mut out, &mut status)?;
+                (array(py, out, &[n, 6])?, u8_array(py, status))
             }
-        })
-        .map_err(|e| errors::kin_err(py, &e, None))?;
-        if raise_errors && let Some(i) = first_bad(&status) {
+            (Some(qa), Some(sa)) => {
+                if qa.shape() != [n, 6] || sa.shape() != [n] {
+                    return Err(PyValueError::new_err(format!(
+                        "out: expected q ({n}, 6) and status ({n},), got {:?} and {:?}",
+                        qa.shape(),
+                        sa.shape()
+                    )));
+                }
+                {
+                    let mut qw = qa.try_readwrite().map_err(|e| {
+                        PyValueError::new_err(format!("out: q is not writable: {e}"))
+                    })?;
+                    let mut sw = sa.try_readwrite().map_err(|e| {
+                        PyValueError::new_err(format!("out: status is not writable: {e}"))
+                    })?;
+                    let qs = qw.as_slice_mut().map_err(|_| {
+                        PyValueError::new_err("out: q must be C-contiguous")
+                    })?;
+                    let ss = sw.as_slice_mut().map_err(|_| {
+                        PyValueError::new_err("out: status must be C-contiguous")
+                    })?;
+                    bad = solve(qs, ss)?;
+                }
+                (qa.into_any(), sa.into_any())
+            }
+            _ => {
+                return Err(PyValueError::new_err(
+                    "out: give both q_out and status_out, or neither",
+                ));
+            }
+        };
+        if let Some(i) = bad {
             let ti: &[f64; 16] = t[16 * i..16 * i + 16].try_into().expect("16 values");
             if let Some(e) = self.leg_row_error(s, ti, &ref_row::<6>(qr, i)) {
                 return Err(errors::kin_err(py, &e, Some(&format!("row {i}"))));
             }
         }
-        Ok((array(py, out, &[n, 6])?, u8_array(py, status)))
+        Ok((q, st))
     }
 
     /// Leg IK, every branch: targets (N, 16) -> (q (N, 8, 6) [rad], within_limits (N, 8) bool, count (N,)
