@@ -79,6 +79,24 @@ fn ref_row<const K: usize>(s: &[f64], i: usize) -> [f64; K] {
     s[K * r..K * r + K].try_into().expect("K values")
 }
 
+/// A zeroed buffer of `n` f64 for a result. Above 4 MiB it asks Linux for transparent huge pages (`madvise`):
+/// writing a fresh buffer then costs one page fault per 2 MiB instead of one per 4 KiB, which for a million IK
+/// rows was a third of the call. The advice is only advice: where the kernel declines, nothing changes.
+fn result_buffer(n: usize) -> Vec<f64> {
+    let v = vec![0.0; n];
+    #[cfg(target_os = "linux")]
+    if n * 8 >= 4 << 20 {
+        const HUGE: usize = 2 << 20;
+        let start = v.as_ptr() as usize;
+        let (a, e) = (start.next_multiple_of(HUGE), (start + n * 8) / HUGE * HUGE);
+        if e > a {
+            // SAFETY: advises on whole pages inside the live allocation `v`; the call reads or writes no memory.
+            unsafe { libc::madvise(a as *mut libc::c_void, e - a, libc::MADV_HUGEPAGE) };
+        }
+    }
+    v
+}
+
 fn array<'py>(py: Python<'py>, v: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
     Ok(PyArray1::from_vec(py, v).reshape(shape)?.into_any())
 }
@@ -294,12 +312,16 @@ impl PyKinematics {
                 }
             })
             .map_err(|e| errors::kin_err(py, &e, None))?;
-            Ok(if raise_errors { first_bad(status) } else { None })
+            Ok(if raise_errors {
+                first_bad(status)
+            } else {
+                None
+            })
         };
         let bad;
         let (q, st): (Bound<'py, PyAny>, Bound<'py, PyAny>) = match (q_out, status_out) {
             (None, None) => {
-                let mut out = vec![0.0; 6 * n];
+                let mut out = result_buffer(6 * n);
                 let mut status = vec![0u8; n];
                 bad = solve(&mut out, &mut status)?;
                 (array(py, out, &[n, 6])?, u8_array(py, status))
@@ -319,12 +341,12 @@ impl PyKinematics {
                     let mut sw = sa.try_readwrite().map_err(|e| {
                         PyValueError::new_err(format!("out: status is not writable: {e}"))
                     })?;
-                    let qs = qw.as_slice_mut().map_err(|_| {
-                        PyValueError::new_err("out: q must be C-contiguous")
-                    })?;
-                    let ss = sw.as_slice_mut().map_err(|_| {
-                        PyValueError::new_err("out: status must be C-contiguous")
-                    })?;
+                    let qs = qw
+                        .as_slice_mut()
+                        .map_err(|_| PyValueError::new_err("out: q must be C-contiguous"))?;
+                    let ss = sw
+                        .as_slice_mut()
+                        .map_err(|_| PyValueError::new_err("out: status must be C-contiguous"))?;
                     bad = solve(qs, ss)?;
                 }
                 (qa.into_any(), sa.into_any())
