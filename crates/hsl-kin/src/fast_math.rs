@@ -14,18 +14,20 @@ use crate::real::Real;
 /// pi/2 = FRAC_PI_2 + MOREBITS (the rounding error of FRAC_PI_2).
 const MOREBITS: f64 = 6.123233995736765886130e-17;
 
+/// Cephes' rational atan on [0, 0.66]: atan(x) = x + x z P(z) / Q(z), z = x^2 (Q monic).
+const P0: f64 = -8.750608600031904122785e-01;
+const P1: f64 = -1.615753718733365076637e+01;
+const P2: f64 = -7.500855792314704667340e+01;
+const P3: f64 = -1.228866684490136173410e+02;
+const P4: f64 = -6.485021904942025371773e+01;
+const Q0: f64 = 2.485846490142306297962e+01;
+const Q1: f64 = 1.650270098316988542046e+02;
+const Q2: f64 = 4.328810604912902668951e+02;
+const Q3: f64 = 4.853903996359136964868e+02;
+const Q4: f64 = 1.945506571482613964425e+02;
+
 #[inline(always)]
 fn xatan(x: f64) -> f64 {
-    const P0: f64 = -8.750608600031904122785e-01;
-    const P1: f64 = -1.615753718733365076637e+01;
-    const P2: f64 = -7.500855792314704667340e+01;
-    const P3: f64 = -1.228866684490136173410e+02;
-    const P4: f64 = -6.485021904942025371773e+01;
-    const Q0: f64 = 2.485846490142306297962e+01;
-    const Q1: f64 = 1.650270098316988542046e+02;
-    const Q2: f64 = 4.328810604912902668951e+02;
-    const Q3: f64 = 4.853903996359136964868e+02;
-    const Q4: f64 = 1.945506571482613964425e+02;
     let z = x * x;
     let num = (((P0 * z + P1) * z + P2) * z + P3) * z + P4;
     let den = ((((z + Q0) * z + Q1) * z + Q2) * z + Q3) * z + Q4;
@@ -72,16 +74,6 @@ pub fn atan2_array<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
 /// fifth powers of the homogeneous form under- or overflow. (The public [`atan2`] has no such restriction.)
 #[inline(always)]
 pub(crate) fn atan2_1div<T: Real>(y: T, x: T) -> T {
-    const P0: f64 = -8.750608600031904122785e-01;
-    const P1: f64 = -1.615753718733365076637e+01;
-    const P2: f64 = -7.500855792314704667340e+01;
-    const P3: f64 = -1.228866684490136173410e+02;
-    const P4: f64 = -6.485021904942025371773e+01;
-    const Q0: f64 = 2.485846490142306297962e+01;
-    const Q1: f64 = 1.650270098316988542046e+02;
-    const Q2: f64 = 4.328810604912902668951e+02;
-    const Q3: f64 = 4.853903996359136964868e+02;
-    const Q4: f64 = 1.945506571482613964425e+02;
     let c = T::splat;
     let ax = x.abs();
     let ay = y.abs();

@@ -277,15 +277,7 @@ impl LegIk {
         out: &mut [f64],
         status: &mut [u8],
     ) -> Result<(), KinError> {
-        let n = status.len();
-        check_flat(targets.len(), out.len(), n)?;
-        if q_refs.len() != 6 * n {
-            return Err(KinError::BadLength {
-                what: "q_refs (N*6)",
-                expected: 6 * n,
-                got: q_refs.len(),
-            });
-        }
+        check_flat_refs(targets.len(), q_refs.len(), out.len(), status.len())?;
         self.dispatch_blocks(targets, Refs::PerRow(q_refs), out, status);
         Ok(())
     }
@@ -354,15 +346,7 @@ impl LegIk {
         status: &mut [u8],
         threads: usize,
     ) -> Result<(), KinError> {
-        let n = status.len();
-        check_flat(targets.len(), out.len(), n)?;
-        if q_refs.len() != 6 * n {
-            return Err(KinError::BadLength {
-                what: "q_refs (N*6)",
-                expected: 6 * n,
-                got: q_refs.len(),
-            });
-        }
+        check_flat_refs(targets.len(), q_refs.len(), out.len(), status.len())?;
         self.par_blocks(targets, Refs::PerRow(q_refs), out, status, threads);
         Ok(())
     }
@@ -690,6 +674,19 @@ fn check_flat(targets: usize, out: usize, n: usize) -> Result<(), KinError> {
             what: "out (N*6)",
             expected: 6 * n,
             got: out,
+        });
+    }
+    Ok(())
+}
+
+/// [`check_flat`] and a per-row reference buffer of N*6 angles.
+fn check_flat_refs(targets: usize, q_refs: usize, out: usize, n: usize) -> Result<(), KinError> {
+    check_flat(targets, out, n)?;
+    if q_refs != 6 * n {
+        return Err(KinError::BadLength {
+            what: "q_refs (N*6)",
+            expected: 6 * n,
+            got: q_refs,
         });
     }
     Ok(())
