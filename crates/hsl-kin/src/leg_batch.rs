@@ -35,40 +35,28 @@ impl LegIk {
         status: &mut [u8],
     ) {
         let n = status.len();
+        let w = V::LANES;
+        let fast_maps = self.lanes_short_wrap() && !self.lanes_shift();
+        // a shared reference is broadcast once for the whole batch (unused with per-row references)
+        let shared = match refs {
+            Refs::One(q) => (build(|j| V::splat(q[j])), q.iter().all(|v| v.abs() <= PI)),
+            Refs::PerRow(_) => (build(|_| V::splat(0.0)), false),
+        };
         let mut row = 0;
         let mut buf = [0.0; 16 * W];
         let mut rbuf = [0.0; 6 * W];
         while row < n {
-            let w = V::LANES;
             let k = (n - row).min(w);
-            // a partial last block repeats its first row in the unused lanes (their results are dropped)
-            let rows: &[f64] = if k == w {
-                &targets[16 * row..16 * (row + w)]
-            } else {
-                for l in 0..w {
-                    let src = row + if l < k { l } else { 0 };
-                    buf[16 * l..16 * l + 16].copy_from_slice(&targets[16 * src..16 * src + 16]);
-                }
-                &buf[..16 * w]
-            };
-            let m = V::load_rows16(rows);
+            let m = V::load_rows16(block_rows(targets, 16, row, k, w, &mut buf));
             let (r_ref, short_ref) = match refs {
-                Refs::One(q) => (build(|j| V::splat(q[j])), q.iter().all(|v| v.abs() <= PI)),
+                Refs::One(_) => shared,
                 Refs::PerRow(q) => {
-                    let qs: &[f64] = if k == w {
-                        &q[6 * row..6 * (row + w)]
-                    } else {
-                        for l in 0..w {
-                            let src = row + if l < k { l } else { 0 };
-                            rbuf[6 * l..6 * l + 6].copy_from_slice(&q[6 * src..6 * src + 6]);
-                        }
-                        &rbuf[..6 * w]
-                    };
+                    let qs = block_rows(q, 6, row, k, w, &mut rbuf);
                     (V::load_rows6(qs), qs.iter().all(|v| v.abs() <= PI))
                 }
             };
             // the common case (one-step wraps, no 2 pi shifts, references within [-pi, pi]) in its own build
-            let (q, st) = if short_ref && self.lanes_short_wrap() && !self.lanes_shift() {
+            let (q, st) = if short_ref && fast_maps {
                 self.block::<V, true>(&m, &r_ref, true)
             } else {
                 self.block::<V, false>(&m, &r_ref, short_ref)
@@ -298,6 +286,27 @@ impl LegIk {
         }
         (out, V::codes(st))
     }
+}
+
+/// Rows `row .. row + w` of a row-major buffer with `stride` values per row. A partial last block (`k < w` rows
+/// left) is copied into `buf` with its first row repeating in the unused lanes (their results are dropped).
+#[inline(always)]
+fn block_rows<'a>(
+    src: &'a [f64],
+    stride: usize,
+    row: usize,
+    k: usize,
+    w: usize,
+    buf: &'a mut [f64],
+) -> &'a [f64] {
+    if k == w {
+        return &src[stride * row..stride * (row + w)];
+    }
+    for l in 0..w {
+        let from = stride * (row + if l < k { l } else { 0 });
+        buf[stride * l..stride * (l + 1)].copy_from_slice(&src[from..from + stride]);
+    }
+    &buf[..stride * w]
 }
 
 /// `u . v`.
