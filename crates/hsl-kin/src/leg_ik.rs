@@ -21,7 +21,6 @@ use nalgebra::IsometryMatrix3;
 
 use crate::dh_chain::DhChain;
 use crate::error::KinError;
-use crate::fast_math::atan2_1div_array;
 use crate::ik_solutions::{
     BranchLanes, IkStatus, JointMap, LaneMaps, LegSolutions, RawFail, batch_row, lanes_from_theta,
     pick_nearest,
@@ -513,7 +512,7 @@ impl LegIk {
         // [6 + k] hip pitch, for knee sign k = 0 (+), 1 (-).
         let ys = [s4p, -hy, cr0, cr1, s3 * n12, sn, py0, py1];
         let xs = [c4, hx, dt0, dt1, s3 * n02, -(s2 * s3) * n22, px0, px1];
-        let ang = atan2_1div_array(&ys, &xs);
+        let ang = T::atan2_8(&ys, &xs);
         LegFront {
             th4p: ang[0],
             th6a: ang[1],

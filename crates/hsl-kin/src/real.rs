@@ -48,6 +48,13 @@ pub(crate) trait Real:
     fn min_sel(self, o: Self) -> Self {
         Self::select(self.lt(o), self, o)
     }
+    /// `atan2(y[i], x[i])` of the leg closed form's eight argument pairs [rad]. By default the one-division
+    /// f64 form ([`crate::fast_math::atan2_1div`]) per element; a type may evaluate them another way as long as
+    /// every element gets the same bits.
+    #[inline(always)]
+    fn atan2_8(y: &[Self; 8], x: &[Self; 8]) -> [Self; 8] {
+        crate::fast_math::atan2_1div_array(y, x)
+    }
 }
 
 impl Real for f64 {
