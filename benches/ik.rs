@@ -67,6 +67,13 @@ fn leg(c: &mut Criterion) {
                 .unwrap()
         })
     });
+    // the same batch computed in f32 arithmetic (f64 in and out; accuracy in LegIk::solve_batch_flat_f32)
+    g.bench_function("batch_flat_f32", |b| {
+        b.iter(|| {
+            ik.solve_batch_flat_f32(black_box(&flat), &q_ref, &mut outf, &mut st)
+                .unwrap()
+        })
+    });
     #[cfg(feature = "parallel")]
     {
         // 64k rows split over 2 threads
@@ -77,6 +84,12 @@ fn leg(c: &mut Criterion) {
         g.bench_function("batch_flat_2_threads", |b| {
             b.iter(|| {
                 ik.solve_batch_flat_par(black_box(&big), &q_ref, &mut outb, &mut stb, 2)
+                    .unwrap()
+            })
+        });
+        g.bench_function("batch_flat_f32_2_threads", |b| {
+            b.iter(|| {
+                ik.solve_batch_flat_f32_par(black_box(&big), &q_ref, &mut outb, &mut stb, 2)
                     .unwrap()
             })
         });

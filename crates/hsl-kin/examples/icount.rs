@@ -1,4 +1,4 @@
-//! Instruction-count harness for `valgrind --tool=callgrind`: `icount <leg|legflat|fk|fkrow> <n>` runs n operations
+//! Instruction-count harness for `valgrind --tool=callgrind`: `icount <leg|legflat|legflat32|fk|fkrow> <n>` runs n operations
 //! on seeded inputs; the per-operation count is the difference of two runs divided by the difference of n.
 //! `icount <mode> <n> min` instead times 200 rounds of n operations and prints the fastest round per operation
 //! (the minimum filters out the time slices lost to other processes on a loaded machine).
@@ -71,6 +71,15 @@ fn run(
             let mut st = vec![0u8; 1024];
             for _ in 0..n / 1024 {
                 ik.solve_batch_flat(black_box(flat), q_ref, &mut out, &mut st)
+                    .unwrap();
+                black_box(&out);
+            }
+        }
+        "legflat32" => {
+            let mut out = vec![0.0; 6 * 1024];
+            let mut st = vec![0u8; 1024];
+            for _ in 0..n / 1024 {
+                ik.solve_batch_flat_f32(black_box(flat), q_ref, &mut out, &mut st)
                     .unwrap();
                 black_box(&out);
             }

@@ -11,10 +11,19 @@ use std::f64::consts::{PI, TAU};
 use crate::ik_solutions::{IkStatus, JointMap};
 use crate::leg_ik::{LegFront, LegIk};
 use crate::pose::ROTATION_TOLERANCE;
-use crate::real::{Block, Real, build};
+use crate::real::{Block, Compute, Lanewise, Real, build};
 
 /// The most rows per block of any build (the block buffers' size).
 pub(crate) const W: usize = 16;
+
+/// The arithmetic a batch is computed in.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(crate) enum Arith {
+    /// f64, every row bit for bit the per-target solve's.
+    F64,
+    /// f32 where the CPU has AVX-512F (else f64), see [`LegIk::solve_batch_flat_f32`].
+    F32,
+}
 
 /// The branch-choice reference of a batch: one for every row, or one per row (N x 6, row-major).
 #[derive(Clone, Copy)]
@@ -24,10 +33,10 @@ pub(crate) enum Refs<'a> {
 }
 
 impl LegIk {
-    /// Solves `status.len()` rows: targets (N, 16) row-major, out (N, 6), status (N,). Lengths are checked by
-    /// the caller.
+    /// Solves `status.len()` rows: targets (N, 16) row-major, out (N, 6), status (N,), loaded and stored as
+    /// blocks `V` and computed in lanes `C` (`V` itself, or f32 lanes). Lengths are checked by the caller.
     #[inline(always)]
-    pub(crate) fn batch_blocks<V: Block>(
+    pub(crate) fn batch_blocks<V: Block, C: Compute<V>>(
         &self,
         targets: &[f64],
         refs: Refs<'_>,
@@ -39,8 +48,8 @@ impl LegIk {
         let fast_maps = self.lanes_short_wrap() && !self.lanes_shift();
         // a shared reference is broadcast once for the whole batch (unused with per-row references)
         let shared = match refs {
-            Refs::One(q) => (build(|j| V::splat(q[j])), q.iter().all(|v| v.abs() <= PI)),
-            Refs::PerRow(_) => (build(|_| V::splat(0.0)), false),
+            Refs::One(q) => (build(|j| C::splat(q[j])), q.iter().all(|v| v.abs() <= PI)),
+            Refs::PerRow(_) => (build(|_| C::splat(0.0)), false),
         };
         let mut row = 0;
         let mut buf = [0.0; 16 * W];
@@ -52,14 +61,19 @@ impl LegIk {
                 Refs::One(_) => shared,
                 Refs::PerRow(q) => {
                     let qs = block_rows(q, 6, row, k, w, &mut rbuf);
-                    (V::load_rows6(qs), qs.iter().all(|v| v.abs() <= PI))
+                    let l = V::load_rows6(qs);
+                    let mut r = [C::splat(0.0); 6];
+                    for j in 0..6 {
+                        r[j] = C::from_io(l[j]);
+                    }
+                    (r, qs.iter().all(|v| v.abs() <= PI))
                 }
             };
             // the common case (one-step wraps, no 2 pi shifts, references within [-pi, pi]) in its own build
             let (q, st) = if short_ref && fast_maps {
-                self.block::<V, true>(&m, &r_ref, true)
+                self.block::<V, C, true>(&m, &r_ref, true)
             } else {
-                self.block::<V, false>(&m, &r_ref, short_ref)
+                self.block::<V, C, false>(&m, &r_ref, short_ref)
             };
             if k == w {
                 V::store_rows6(&q, &mut out[6 * row..6 * (row + w)]);
@@ -73,12 +87,13 @@ impl LegIk {
         }
     }
 
-    /// One block: the nearest-branch rows and their status codes.
+    /// One block: the nearest-branch rows and their status codes. The input is checked in `V` (f64, so that
+    /// every build accepts and rejects the same rows), the closed form runs in `C`.
     #[inline(always)]
-    fn block<V: Block, const FAST: bool>(
+    fn block<V: Block, C: Compute<V>, const FAST: bool>(
         &self,
         m: &[V; 16],
-        q_ref: &[V; 6],
+        q_ref: &[C; 6],
         short_ref: bool,
     ) -> ([V; 6], [u8; 16]) {
         let c = V::splat;
@@ -114,8 +129,44 @@ impl LegIk {
         let det = dot3(&cross, &cc);
         let not_rigid =
             dev.is_nan() | dev.gt(c(ROTATION_TOLERANCE)) | det.is_nan() | det.le(c(0.0));
+        let mut rc = [[C::splat(0.0); 3]; 3];
+        let mut pc = [C::splat(0.0); 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                rc[i][j] = C::from_io(r[i][j]);
+            }
+            pc[i] = C::from_io(p[i]);
+        }
+        let (q, st) = self.solve_lanes::<C, FAST>(
+            &rc,
+            &pc,
+            q_ref,
+            short_ref,
+            C::mask_from_io(non_finite),
+            C::mask_from_io(not_rigid),
+        );
+        let mut out = [V::splat(0.0); 6];
+        for j in 0..6 {
+            out[j] = q[j].to_io();
+        }
+        (out, st.codes())
+    }
 
-        let f = self.front::<V>(&r, &p);
+    /// The closed form, the branch stage and the nearest-branch choice of a block of checked rows (rotation `r`,
+    /// translation `p`, input failures `non_finite`, `not_rigid`): the chosen angles and the status codes as
+    /// lane values.
+    #[inline(always)]
+    fn solve_lanes<V: Lanewise, const FAST: bool>(
+        &self,
+        r: &[[V; 3]; 3],
+        p: &[V; 3],
+        q_ref: &[V; 6],
+        short_ref: bool,
+        non_finite: V::Mask,
+        not_rigid: V::Mask,
+    ) -> ([V; 6], V) {
+        let c = V::splat;
+        let f = self.front::<V>(r, p);
 
         // The distinct D-H angles of each joint over the 8 branches (see `LegFront::branch`, which this spells
         // out term by term): branch b takes value IDX[j][b] of joint j.
@@ -284,7 +335,7 @@ impl LegIk {
         for o in out.iter_mut() {
             *o = V::select(zero, c(0.0), *o);
         }
-        (out, V::codes(st))
+        (out, st)
     }
 }
 

@@ -25,7 +25,7 @@ use crate::ik_solutions::{
     BranchLanes, IkStatus, JointMap, LaneMaps, LegSolutions, RawFail, batch_row, lanes_from_theta,
     pick_nearest,
 };
-use crate::leg_batch::Refs;
+use crate::leg_batch::{Arith, Refs};
 use crate::pose::RawPose;
 use crate::real::Real;
 
@@ -42,6 +42,9 @@ use crate::structure::{check_half_pi, check_zero, inverse_raw};
 
 /// Targets farther than the leg length by more than this are unreachable; closer ones are clamped [m].
 pub const REACH_TOLERANCE: f64 = 1e-10;
+/// The reach tolerance of the f32 batch kernel ([`LegIk::solve_batch_flat_f32`]), which resolves the hip-ankle
+/// distance to about 1e-7 m [m].
+pub const REACH_TOLERANCE_F32: f64 = 1e-6;
 /// Below this (in m for distances, 1 for sines) a target counts as singular [m or 1].
 pub const SINGULAR_TOLERANCE: f64 = 1e-9;
 
@@ -66,6 +69,9 @@ pub struct LegIk {
     /// Squared distances beyond which the target is unreachable: (sum + tol)^2, (diff - tol)^2 (or -1) [m^2].
     far2: f64,
     near2: f64,
+    /// The same for the f32 kernel, with [`REACH_TOLERANCE_F32`] [m^2].
+    far2_f32: f64,
+    near2_f32: f64,
     s2: f64,
     s3: f64,
     s6: f64,
@@ -122,6 +128,12 @@ impl LegIk {
             far2: (sum + REACH_TOLERANCE) * (sum + REACH_TOLERANCE),
             near2: if diff > REACH_TOLERANCE {
                 (diff - REACH_TOLERANCE) * (diff - REACH_TOLERANCE)
+            } else {
+                -1.0
+            },
+            far2_f32: (sum + REACH_TOLERANCE_F32) * (sum + REACH_TOLERANCE_F32),
+            near2_f32: if diff > REACH_TOLERANCE_F32 {
+                (diff - REACH_TOLERANCE_F32) * (diff - REACH_TOLERANCE_F32)
             } else {
                 -1.0
             },
@@ -225,7 +237,13 @@ impl LegIk {
             .zip(status.chunks_mut(256))
         {
             let c = &mut codes[..s.len()];
-            self.dispatch_blocks(t.as_flattened(), Refs::One(q_ref), o.as_flattened_mut(), c);
+            self.dispatch_blocks(
+                t.as_flattened(),
+                Refs::One(q_ref),
+                o.as_flattened_mut(),
+                c,
+                Arith::F64,
+            );
             for (si, ci) in s.iter_mut().zip(c.iter()) {
                 *si = IkStatus::from_code(*ci);
             }
@@ -264,7 +282,7 @@ impl LegIk {
         status: &mut [u8],
     ) -> Result<(), KinError> {
         check_flat(targets.len(), out.len(), status.len())?;
-        self.dispatch_blocks(targets, Refs::One(q_ref), out, status);
+        self.dispatch_blocks(targets, Refs::One(q_ref), out, status, Arith::F64);
         Ok(())
     }
 
@@ -277,14 +295,64 @@ impl LegIk {
         status: &mut [u8],
     ) -> Result<(), KinError> {
         check_flat_refs(targets.len(), q_refs.len(), out.len(), status.len())?;
-        self.dispatch_blocks(targets, Refs::PerRow(q_refs), out, status);
+        self.dispatch_blocks(targets, Refs::PerRow(q_refs), out, status, Arith::F64);
         Ok(())
     }
 
-    /// The batch kernel in the best build the CPU runs.
-    fn dispatch_blocks(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
+    /// Batched as [`LegIk::solve_batch_flat`] (same layouts, f64 in and out), with the closed form computed in
+    /// f32 arithmetic: 16 rows per AVX-512 instruction instead of 8, about twice the throughput.
+    ///
+    /// The input check (finiteness, rigidity) is the f64 one, so every row gets the same `NonFinite` /
+    /// `NotRigid` verdict as in [`LegIk::solve_batch_flat`]. The rest is the same formula in single precision:
+    /// the pose that each returned row reaches (forward kinematics in f64) is within 1e-5 m and 1e-5 rad of its
+    /// target, and the angles are within about 1e-6 rad of the f64 kernel's except near the straight knee, where
+    /// they are ill-conditioned (the difference grows as 1e-7 / knee angle; the reached pose does not suffer). The
+    /// verdicts that depend on a tolerance (reach, singularity, joint limits, which branch is nearest) are taken
+    /// in f32 and can differ from the f64 kernel's for rows within about 1e-6 of the threshold. Measured in the
+    /// test `f32_kernel_reaches_its_targets_within_1e_5`.
+    ///
+    /// On a CPU without AVX-512F this runs the f64 kernel (which meets the same bounds).
+    pub fn solve_batch_flat_f32(
+        &self,
+        targets: &[f64],
+        q_ref: &[f64; 6],
+        out: &mut [f64],
+        status: &mut [u8],
+    ) -> Result<(), KinError> {
+        check_flat(targets.len(), out.len(), status.len())?;
+        self.dispatch_blocks(targets, Refs::One(q_ref), out, status, Arith::F32);
+        Ok(())
+    }
+
+    /// [`LegIk::solve_batch_flat_f32`] with a reference configuration per row: `q_refs` is (N, 6).
+    pub fn solve_batch_flat_refs_f32(
+        &self,
+        targets: &[f64],
+        q_refs: &[f64],
+        out: &mut [f64],
+        status: &mut [u8],
+    ) -> Result<(), KinError> {
+        check_flat_refs(targets.len(), q_refs.len(), out.len(), status.len())?;
+        self.dispatch_blocks(targets, Refs::PerRow(q_refs), out, status, Arith::F32);
+        Ok(())
+    }
+
+    /// The batch kernel in the best build the CPU runs, in the arithmetic asked for.
+    fn dispatch_blocks(
+        &self,
+        targets: &[f64],
+        refs: Refs<'_>,
+        out: &mut [f64],
+        status: &mut [u8],
+        arith: Arith,
+    ) {
         #[cfg(target_arch = "x86_64")]
         {
+            if self.avx2_fma && self.avx512 && arith == Arith::F32 {
+                // SAFETY: `avx512` is true only if the running CPU supports AVX-512F (checked in `new`), and
+                // `avx2_fma` that it supports AVX2 and FMA.
+                return unsafe { self.blocks_avx512_f32(targets, refs, out, status) };
+            }
             if self.avx2_fma && self.avx512 {
                 // SAFETY: `avx512` is true only if the running CPU supports AVX-512F (checked in `new`), and
                 // `avx2_fma` that it supports AVX2 and FMA.
@@ -295,20 +363,38 @@ impl LegIk {
                 return unsafe { self.blocks_avx2(targets, refs, out, status) };
             }
         }
-        self.batch_blocks::<crate::real::Lanes<4>>(targets, refs, out, status)
+        self.batch_blocks::<crate::real::Lanes<4>, crate::real::Lanes<4>>(
+            targets, refs, out, status,
+        )
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
     fn blocks_avx512(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
         // two 8-lane blocks interleaved (16 rows): the closed form's dependency chains overlap
-        self.batch_blocks::<crate::real::avx512::F8x2>(targets, refs, out, status)
+        use crate::real::avx512::F8x2;
+        self.batch_blocks::<F8x2, F8x2>(targets, refs, out, status)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn blocks_avx512_f32(
+        &self,
+        targets: &[f64],
+        refs: Refs<'_>,
+        out: &mut [f64],
+        status: &mut [u8],
+    ) {
+        // rows loaded, checked and stored as two 8-lane f64 blocks, solved in one 16-lane f32 block
+        use crate::real::avx512::F8x2;
+        self.batch_blocks::<F8x2, crate::real_f32::F16>(targets, refs, out, status)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn blocks_avx2(&self, targets: &[f64], refs: Refs<'_>, out: &mut [f64], status: &mut [u8]) {
-        self.batch_blocks::<crate::real::avx2::F4>(targets, refs, out, status)
+        use crate::real::avx2::F4;
+        self.batch_blocks::<F4, F4>(targets, refs, out, status)
     }
 
     /// Whether any joint's range reaches +-pi (see `LaneMaps::shift`).
@@ -331,7 +417,7 @@ impl LegIk {
         threads: usize,
     ) -> Result<(), KinError> {
         check_flat(targets.len(), out.len(), status.len())?;
-        self.par_blocks(targets, Refs::One(q_ref), out, status, threads);
+        self.par_blocks(targets, Refs::One(q_ref), out, status, threads, Arith::F64);
         Ok(())
     }
 
@@ -346,7 +432,51 @@ impl LegIk {
         threads: usize,
     ) -> Result<(), KinError> {
         check_flat_refs(targets.len(), q_refs.len(), out.len(), status.len())?;
-        self.par_blocks(targets, Refs::PerRow(q_refs), out, status, threads);
+        self.par_blocks(
+            targets,
+            Refs::PerRow(q_refs),
+            out,
+            status,
+            threads,
+            Arith::F64,
+        );
+        Ok(())
+    }
+
+    /// [`LegIk::solve_batch_flat_f32`] split over `threads` OS threads (feature `parallel`).
+    #[cfg(feature = "parallel")]
+    pub fn solve_batch_flat_f32_par(
+        &self,
+        targets: &[f64],
+        q_ref: &[f64; 6],
+        out: &mut [f64],
+        status: &mut [u8],
+        threads: usize,
+    ) -> Result<(), KinError> {
+        check_flat(targets.len(), out.len(), status.len())?;
+        self.par_blocks(targets, Refs::One(q_ref), out, status, threads, Arith::F32);
+        Ok(())
+    }
+
+    /// [`LegIk::solve_batch_flat_refs_f32`] split over `threads` OS threads (feature `parallel`).
+    #[cfg(feature = "parallel")]
+    pub fn solve_batch_flat_refs_f32_par(
+        &self,
+        targets: &[f64],
+        q_refs: &[f64],
+        out: &mut [f64],
+        status: &mut [u8],
+        threads: usize,
+    ) -> Result<(), KinError> {
+        check_flat_refs(targets.len(), q_refs.len(), out.len(), status.len())?;
+        self.par_blocks(
+            targets,
+            Refs::PerRow(q_refs),
+            out,
+            status,
+            threads,
+            Arith::F32,
+        );
         Ok(())
     }
 
@@ -359,6 +489,7 @@ impl LegIk {
         out: &mut [f64],
         status: &mut [u8],
         threads: usize,
+        arith: Arith,
     ) {
         let n = status.len();
         let per = n
@@ -366,7 +497,7 @@ impl LegIk {
             .next_multiple_of(crate::leg_batch::W)
             .max(crate::leg_batch::W);
         if per >= n {
-            return self.dispatch_blocks(targets, refs, out, status);
+            return self.dispatch_blocks(targets, refs, out, status, arith);
         }
         std::thread::scope(|sc| {
             for (k, ((t, o), s)) in targets
@@ -379,7 +510,7 @@ impl LegIk {
                     Refs::One(q) => Refs::One(q),
                     Refs::PerRow(q) => Refs::PerRow(&q[6 * per * k..6 * (per * k + s.len())]),
                 };
-                sc.spawn(move || self.dispatch_blocks(t, r, o, s));
+                sc.spawn(move || self.dispatch_blocks(t, r, o, s, arith));
             }
         });
     }
@@ -451,8 +582,15 @@ impl LegIk {
         let d2 = hx * hx + hy * hy + hz * hz;
         // NaN from an overflowed product, or an infinite square
         let overflow = d2.is_nan() | d2.gt(c(f64::MAX));
-        let far = d2.gt(c(self.far2));
-        let near = d2.lt(c(self.near2));
+        // (f32 lanes resolve the distance only to ~1e-7 m: their band is wider, else a straight leg, the
+        // standing pose, would come out unreachable about half the time)
+        let (far2, near2) = if T::REDUCED {
+            (self.far2_f32, self.near2_f32)
+        } else {
+            (self.far2, self.near2)
+        };
+        let far = d2.gt(c(far2));
+        let near = d2.lt(c(near2));
         let rho2 = hx * hx + hy * hy;
         let singular = rho2.lt(c(SINGULAR_TOLERANCE * SINGULAR_TOLERANCE));
         // Knee, law of cosines with the squared distance clamped into the reachable band (the reach tolerance):
@@ -910,5 +1048,159 @@ mod tests {
             "{statuses:?}"
         );
         assert!(statuses[4] > 0 && statuses[5] > 0, "{statuses:?}");
+    }
+
+    /// The pose `q` reaches against the target: (position error [m], rotation error [rad]).
+    fn pose_error(chain: &DhChain, q: &[f64], target: &[f64; 16]) -> (f64, f64) {
+        let t = crate::pose::to_rowmajor(&chain.chest_from_tip(q).unwrap());
+        let dp = (0..3)
+            .map(|i| (t[4 * i + 3] - target[4 * i + 3]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        // E = R_target^T R: its skew part is sin(angle) times the axis, exact to first order
+        let e = |i: usize, j: usize| {
+            (0..3)
+                .map(|k| target[4 * k + i] * t[4 * k + j])
+                .sum::<f64>()
+        };
+        let w = [e(2, 1) - e(1, 2), e(0, 2) - e(2, 0), e(1, 0) - e(0, 1)];
+        let dr = 0.5 * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        (dp, dr)
+    }
+
+    #[test]
+    fn f32_kernel_reaches_its_targets_within_1e_5() {
+        let model = RobotModel::builtin().unwrap();
+        let n = 100_003;
+        for (id, seed) in [(ChainId::RLeg, 5), (ChainId::LLeg, 6)] {
+            let chain = model.chain(id);
+            let ik = LegIk::new(chain).unwrap();
+            if !ik.avx512 {
+                eprintln!(
+                    "no AVX-512F: the f32 entry points run the f64 kernel, checked against the same bounds"
+                );
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut flat = Vec::with_capacity(16 * n);
+            let mut bent = vec![false; n];
+            for k in 0..n {
+                let mut q: Vec<f64> = chain
+                    .joints()
+                    .iter()
+                    .map(|j| rng.random_range(j.lower..=j.upper))
+                    .collect();
+                if k % 10 == 6 {
+                    // near the straight knee, where the angles are ill-conditioned
+                    q[3] = chain.joints()[3].lower + rng.random_range(0.0..0.02);
+                }
+                bent[k] = q[3] > chain.joints()[3].lower + 0.05;
+                let mut m = crate::pose::to_rowmajor(&chain.chest_from_tip(&q).unwrap());
+                match k % 10 {
+                    7 => m[3] += rng.random_range(-1.0..1.0), // often unreachable
+                    8 => m[rng.random_range(0..16)] = [f64::NAN, f64::INFINITY, 1e300, 2.0][k % 4],
+                    9 => m[rng.random_range(0..11)] += 1e-3, // not rigid
+                    _ => {}
+                }
+                flat.extend_from_slice(&m);
+            }
+            let q_ref = [0.1, 0.0, -0.4, 0.8, -0.4, 0.0];
+            let per_row: Vec<f64> = (0..6 * n).map(|_| rng.random_range(-4.0..4.0)).collect();
+            for per in [false, true] {
+                let mut out64 = vec![0.0; 6 * n];
+                let mut st64 = vec![0u8; n];
+                let mut out32 = vec![0.0; 6 * n];
+                let mut st32 = vec![0u8; n];
+                if per {
+                    ik.solve_batch_flat_refs(&flat, &per_row, &mut out64, &mut st64)
+                        .unwrap();
+                    ik.solve_batch_flat_refs_f32(&flat, &per_row, &mut out32, &mut st32)
+                        .unwrap();
+                } else {
+                    ik.solve_batch_flat(&flat, &q_ref, &mut out64, &mut st64)
+                        .unwrap();
+                    ik.solve_batch_flat_f32(&flat, &q_ref, &mut out32, &mut st32)
+                        .unwrap();
+                }
+                let (mut worst_p, mut worst_r) = (0.0f64, 0.0f64);
+                let mut worst_dq = 0.0f64;
+                let (mut status_diff, mut branch_diff, mut ok, mut huge) = (0, 0, 0, 0);
+                let (mut dqs, mut dqs_bent) = (vec![], vec![]);
+                for k in 0..n {
+                    let (s32, s64) = (st32[k], st64[k]);
+                    let input =
+                        |s: u8| s == IkStatus::NonFinite as u8 || s == IkStatus::NotRigid as u8;
+                    if input(s32) || input(s64) {
+                        // the input check is the f64 one in both
+                        assert_eq!(s32, s64, "row {k}: {:?}", &flat[16 * k..16 * k + 16]);
+                    }
+                    if [3, 7, 11].iter().any(|&i| flat[16 * k + i] == 1e300) {
+                        // a finite translation beyond the f32 range is still unreachable, not non-finite
+                        assert_eq!(s32, IkStatus::Unreachable as u8, "row {k}");
+                        huge += 1;
+                    }
+                    let q = &out32[6 * k..6 * k + 6];
+                    if s32 != s64 {
+                        status_diff += 1;
+                    }
+                    if s32 != IkStatus::Ok as u8 {
+                        // failed rows are zeros (an OutsideLimits row is the least-violating branch)
+                        if s32 != IkStatus::OutsideLimits as u8 {
+                            assert!(q.iter().all(|&v| v == 0.0), "row {k}");
+                        }
+                        continue;
+                    }
+                    ok += 1;
+                    for (j, jt) in chain.joints().iter().enumerate() {
+                        assert!(
+                            q[j] >= jt.lower - 1e-6 && q[j] <= jt.upper + 1e-6,
+                            "row {k} joint {j}: {} outside [{}, {}]",
+                            q[j],
+                            jt.lower,
+                            jt.upper
+                        );
+                    }
+                    let t: &[f64; 16] = flat[16 * k..16 * k + 16].try_into().unwrap();
+                    let (dp, dr) = pose_error(chain, q, t);
+                    assert!(dp <= 1e-5 && dr <= 1e-5, "row {k}: {dp:e} m, {dr:e} rad");
+                    worst_p = worst_p.max(dp);
+                    worst_r = worst_r.max(dr);
+                    if s64 == IkStatus::Ok as u8 {
+                        let q64 = &out64[6 * k..6 * k + 6];
+                        let dq = (0..6).map(|j| (q[j] - q64[j]).abs()).fold(0.0, f64::max);
+                        if dq > 0.1 {
+                            // another branch (they differ by far more)
+                            branch_diff += 1;
+                            continue;
+                        }
+                        worst_dq = worst_dq.max(dq);
+                        dqs.push(dq);
+                        if bent[k] && k % 10 != 7 {
+                            dqs_bent.push(dq);
+                        }
+                    }
+                }
+                dqs.sort_by(f64::total_cmp);
+                dqs_bent.sort_by(f64::total_cmp);
+                let pct = |d: &[f64], p: f64| d[((d.len() - 1) as f64 * p) as usize];
+                eprintln!(
+                    "{} f32 (per-row refs {per}): {ok} rows solved; reached pose within {worst_p:.2e} m, \
+                     {worst_r:.2e} rad; angles' distance to the f64 kernel's: median {:.1e}, 99 % {:.1e}, \
+                     99.9 % {:.1e}, worst {worst_dq:.1e} rad (knee bent > 0.05 rad: 99 % {:.1e}, 99.9 % \
+                     {:.1e}); {status_diff} statuses and {branch_diff} branch choices differ",
+                    chain.name(),
+                    pct(&dqs, 0.5),
+                    pct(&dqs, 0.99),
+                    pct(&dqs, 0.999),
+                    pct(&dqs_bent, 0.99),
+                    pct(&dqs_bent, 0.999),
+                );
+                assert!(ok > n / 2, "{ok}");
+                assert!(huge > 0);
+                assert!(pct(&dqs, 0.5) <= 1e-6, "{:e}", pct(&dqs, 0.5));
+                assert!(pct(&dqs_bent, 0.99) <= 1e-5, "{:e}", pct(&dqs_bent, 0.99));
+                assert!(status_diff <= n / 1000, "{status_diff}");
+                assert!(branch_diff <= n / 1000, "{branch_diff}");
+            }
+        }
     }
 }

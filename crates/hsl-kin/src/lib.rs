@@ -76,6 +76,8 @@ mod leg_batch;
 mod leg_ik;
 mod pose;
 mod real;
+#[cfg(target_arch = "x86_64")]
+mod real_f32;
 mod robot_model;
 mod structure;
 
@@ -86,7 +88,7 @@ pub use head_ik::HeadIk;
 pub use ik_solutions::{
     ArmSolutions, HeadSolutions, IkBranch, IkSolutions, IkStatus, LegSolutions,
 };
-pub use leg_ik::{LegIk, REACH_TOLERANCE, SINGULAR_TOLERANCE};
+pub use leg_ik::{LegIk, REACH_TOLERANCE, REACH_TOLERANCE_F32, SINGULAR_TOLERANCE};
 pub use pose::{ROTATION_TOLERANCE, to_rowmajor};
 pub use robot_model::{
     BUILTIN_KINEMATICS_TOML, BUILTIN_LINK_FRAMES_TOML, ChainId, JOINT_NAMES, NUM_JOINTS,

@@ -21,6 +21,8 @@ pub(crate) trait Real:
         + BitAnd<Output = Self::Mask>
         + BitOr<Output = Self::Mask>
         + Not<Output = Self::Mask>;
+    /// Whether this is a reduced-precision (f32) lane type, whose kernel uses wider tolerances.
+    const REDUCED: bool = false;
     fn splat(v: f64) -> Self;
     /// A mask with every lane `b`.
     fn mask_splat(b: bool) -> Self::Mask;
@@ -312,7 +314,7 @@ mod tests {
 }
 
 /// A block of lanes the batch kernels load rows into and store rows from (the SIMD transposes).
-pub(crate) trait Block: Real {
+pub(crate) trait Block: Lanewise {
     /// Lanes per block (at most 16).
     const LANES: usize;
     /// `LANES` consecutive row-major rows of 16 values as 16 columns (column i lane l = `rows[16 l + i]`).
@@ -321,10 +323,38 @@ pub(crate) trait Block: Real {
     fn load_rows6(rows: &[f64]) -> [Self; 6];
     /// 6 columns as `LANES` consecutive rows of 6 values.
     fn store_rows6(cols: &[Self; 6], out: &mut [f64]);
-    /// Lane values (small non-negative integers) as bytes; the first `LANES` are valid.
+}
+
+/// Lanes whose masks can be tested as a whole and whose values can be read out as status bytes (every block
+/// type, and the f32 lanes the reduced-precision kernel computes in).
+pub(crate) trait Lanewise: Real {
+    /// Lane values (small non-negative integers) as bytes; the first (at most 16) lanes are valid.
     fn codes(self) -> [u8; 16];
     /// Whether any lane of a mask is set.
     fn any(m: Self::Mask) -> bool;
+}
+
+/// The lanes a batch kernel computes in, for rows loaded and stored as the block `V`: `V` itself (the f64
+/// kernels), or the f32 lanes of the reduced-precision kernel, converted on the way in and out.
+pub(crate) trait Compute<V: Block>: Lanewise {
+    fn from_io(v: V) -> Self;
+    fn to_io(self) -> V;
+    fn mask_from_io(m: V::Mask) -> Self::Mask;
+}
+
+impl<V: Block> Compute<V> for V {
+    #[inline(always)]
+    fn from_io(v: V) -> V {
+        v
+    }
+    #[inline(always)]
+    fn to_io(self) -> V {
+        self
+    }
+    #[inline(always)]
+    fn mask_from_io(m: V::Mask) -> V::Mask {
+        m
+    }
 }
 
 impl Block for Lanes<4> {
@@ -356,6 +386,9 @@ impl Block for Lanes<4> {
             }
         }
     }
+}
+
+impl Lanewise for Lanes<4> {
     #[inline(always)]
     fn codes(self) -> [u8; 16] {
         let mut c = [0u8; 16];
@@ -377,7 +410,7 @@ impl Block for Lanes<4> {
 /// execute AVX instructions.
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2 {
-    use super::{Block, Real};
+    use super::{Block, Lanewise, Real};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -595,6 +628,9 @@ pub(crate) mod avx2 {
                 }
             }
         }
+    }
+
+    impl Lanewise for F4 {
         #[inline(always)]
         fn codes(self) -> [u8; 16] {
             let a = self.to_array();
@@ -619,7 +655,7 @@ pub(crate) mod avx2 {
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx512 {
     use super::avx2::{load4x16, transpose};
-    use super::{Block, Real};
+    use super::{Block, Lanewise, Real};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -837,6 +873,9 @@ pub(crate) mod avx512 {
                 }
             }
         }
+    }
+
+    impl Lanewise for F8 {
         #[inline(always)]
         fn codes(self) -> [u8; 16] {
             let a = self.to_array();
@@ -977,6 +1016,9 @@ pub(crate) mod avx512 {
             F8::store_rows6(&ca, a);
             F8::store_rows6(&cb, b);
         }
+    }
+
+    impl Lanewise for F8x2 {
         #[inline(always)]
         fn codes(self) -> [u8; 16] {
             let (a, b) = (self.0.codes(), self.1.codes());

@@ -533,6 +533,22 @@ fn parallel_batch_matches_serial_batch() {
         assert_eq!(o1, o2);
         assert_eq!(s1, s2);
     }
+    // the f32 kernel likewise, threaded or not, with a shared or per-row reference
+    let (mut f1, mut t1) = (vec![0.0; 6 * n], vec![0u8; n]);
+    let (mut f2, mut t2) = (vec![0.0; 6 * n], vec![0u8; n]);
+    ik.solve_batch_flat_f32(&flat, &[0.0; 6], &mut f1, &mut t1)
+        .unwrap();
+    ik.solve_batch_flat_refs_f32(&flat, &refs, &mut f2, &mut t2)
+        .unwrap();
+    assert!(t1.contains(&(IkStatus::Unreachable as u8)) && t2.contains(&0));
+    for threads in [1, 2, 3, 7] {
+        ik.solve_batch_flat_f32_par(&flat, &[0.0; 6], &mut o2, &mut s2, threads)
+            .unwrap();
+        assert_eq!((&f1, &t1), (&o2, &s2));
+        ik.solve_batch_flat_refs_f32_par(&flat, &refs, &mut o2, &mut s2, threads)
+            .unwrap();
+        assert_eq!((&f2, &t2), (&o2, &s2));
+    }
     // row by row with the shared-reference API gives the same
     for k in (0..n).step_by(37) {
         let (mut o, mut s) = ([0.0; 6], [0u8; 1]);
