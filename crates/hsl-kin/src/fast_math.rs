@@ -326,3 +326,327 @@ mod sincos_tests {
         assert!(worst < 1e-15);
     }
 }
+
+/// The lane operations of [`sin_cos_lanes`], the explicitly vectorised [`sin_cos`] of the AVX2 and AVX-512
+/// kernels.
+pub(crate) trait SinCosLanes: Copy {
+    /// Lanes per value.
+    const N: usize;
+    /// The first `N` entries of `x`, or all of a shorter `x` with the missing lanes 0.
+    fn load_upto(x: &[f64]) -> Self;
+    /// Stores all `N` lanes (`out.len() >= N`).
+    fn store(self, out: &mut [f64]);
+    fn splat(v: f64) -> Self;
+    fn add(self, o: Self) -> Self;
+    fn sub(self, o: Self) -> Self;
+    fn mul(self, o: Self) -> Self;
+    /// `self * b + c`, fused.
+    fn mul_add(self, b: Self, c: Self) -> Self;
+    /// `c - self * b`, fused.
+    fn neg_mul_add(self, b: Self, c: Self) -> Self;
+    /// One bit per lane: set where `!(|self| < limit)` (so also for NaN).
+    fn not_below(self, limit: Self) -> u32;
+    /// The quadrant step of [`sin_cos_reduced`]: the low mantissa bits of `jm` are the quadrant n; (s, c) of the
+    /// reduced argument become (sin x, cos x).
+    fn quadrant(jm: Self, s: Self, c: Self) -> (Self, Self);
+}
+
+/// [`sin_cos_reduced`] over lanes with fused multiply-adds (so the roundings differ from the scalar function's in
+/// the last bit; both are within 1e-15 of libm, see the tests). Valid for |x| < 1e5 (the caller checks, e.g.
+/// with [`SinCosLanes::not_below`] against [`SIN_COS_LANES_LIMIT`]).
+#[inline(always)]
+pub(crate) fn sin_cos_lanes<L: SinCosLanes>(x: L) -> (L, L) {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    const C1: f64 = 4.166_666_666_666_660_190_37e-02;
+    const C2: f64 = -1.388_888_888_887_410_957_49e-03;
+    const C3: f64 = 2.480_158_728_947_672_941_78e-05;
+    const C4: f64 = -2.755_731_435_139_066_330_35e-07;
+    const C5: f64 = 2.087_572_321_298_174_827_90e-09;
+    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    let k = L::splat;
+    let jm = x.mul_add(k(std::f64::consts::FRAC_2_PI), k(MAGIC));
+    let j = jm.sub(k(MAGIC));
+    // j * PIO2_1 is exact (33-bit constant, |j| < 2^17), so the first step equals the scalar one
+    let y = j.neg_mul_add(k(PIO2_1), x);
+    let y = j.neg_mul_add(k(PIO2_1T), y);
+    let z = y.mul(y);
+    let ps = z.mul_add(k(S6), k(S5));
+    let ps = z.mul_add(ps, k(S4));
+    let ps = z.mul_add(ps, k(S3));
+    let ps = z.mul_add(ps, k(S2));
+    let ps = z.mul_add(ps, k(S1));
+    let pc = z.mul_add(k(C6), k(C5));
+    let pc = z.mul_add(pc, k(C4));
+    let pc = z.mul_add(pc, k(C3));
+    let pc = z.mul_add(pc, k(C2));
+    let pc = z.mul_add(pc, k(C1));
+    let s = y.mul(z).mul_add(ps, y);
+    let hz = z.mul(k(0.5));
+    let w = k(1.0).sub(hz);
+    let c = w.add(z.mul(z).mul_add(pc, k(1.0).sub(w).sub(hz)));
+    L::quadrant(jm, s, c)
+}
+
+/// Arguments of [`sin_cos_lanes`] must be below this magnitude [rad].
+pub(crate) const SIN_COS_LANES_LIMIT: f64 = FAST_SINCOS_LIMIT;
+
+/// 4 lanes in an AVX register. Only constructed inside functions compiled with
+/// `#[target_feature(enable = "avx2,fma")]` that run after the CPU was checked for AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct SinCos4(std::arch::x86_64::__m256d);
+
+// SAFETY (every `unsafe` block of the two lane types): the intrinsics need the CPU features the types' documentation
+// names, which the CPU has whenever a value exists; loads and stores stay inside the given slices (checked).
+#[cfg(target_arch = "x86_64")]
+impl SinCosLanes for SinCos4 {
+    const N: usize = 4;
+    #[inline(always)]
+    fn load_upto(x: &[f64]) -> Self {
+        let x: &[f64; 4] = x[..4].try_into().expect("4 lanes");
+        unsafe { SinCos4(std::arch::x86_64::_mm256_loadu_pd(x.as_ptr())) }
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f64]) {
+        let out: &mut [f64; 4] = (&mut out[..4]).try_into().expect("4 lanes");
+        unsafe { std::arch::x86_64::_mm256_storeu_pd(out.as_mut_ptr(), self.0) }
+    }
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        unsafe { SinCos4(std::arch::x86_64::_mm256_set1_pd(v)) }
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        unsafe { SinCos4(std::arch::x86_64::_mm256_add_pd(self.0, o.0)) }
+    }
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        unsafe { SinCos4(std::arch::x86_64::_mm256_sub_pd(self.0, o.0)) }
+    }
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        unsafe { SinCos4(std::arch::x86_64::_mm256_mul_pd(self.0, o.0)) }
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        unsafe { SinCos4(std::arch::x86_64::_mm256_fmadd_pd(self.0, b.0, c.0)) }
+    }
+    #[inline(always)]
+    fn neg_mul_add(self, b: Self, c: Self) -> Self {
+        unsafe { SinCos4(std::arch::x86_64::_mm256_fnmadd_pd(self.0, b.0, c.0)) }
+    }
+    #[inline(always)]
+    fn not_below(self, limit: Self) -> u32 {
+        use std::arch::x86_64::*;
+        unsafe {
+            let a = _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0);
+            _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLT_UQ>(a, limit.0)) as u32
+        }
+    }
+    #[inline(always)]
+    fn quadrant(jm: Self, s: Self, c: Self) -> (Self, Self) {
+        use std::arch::x86_64::*;
+        unsafe {
+            let n = _mm256_castpd_si256(jm.0);
+            // blendv selects on the sign bit: bit 0 of n (odd quadrant) moved there
+            let odd = _mm256_castsi256_pd(_mm256_slli_epi64::<63>(n));
+            let sv = _mm256_blendv_pd(s.0, c.0, odd);
+            let cv = _mm256_blendv_pd(c.0, s.0, odd);
+            // sin changes sign where bit 1 of n is set, cos where bits 1 and 0 differ
+            let sign = _mm256_set1_epi64x(i64::MIN);
+            let ss = _mm256_and_si256(_mm256_slli_epi64::<62>(n), sign);
+            let sc = _mm256_and_si256(
+                _mm256_slli_epi64::<62>(_mm256_xor_si256(n, _mm256_slli_epi64::<1>(n))),
+                sign,
+            );
+            (
+                SinCos4(_mm256_xor_pd(sv, _mm256_castsi256_pd(ss))),
+                SinCos4(_mm256_xor_pd(cv, _mm256_castsi256_pd(sc))),
+            )
+        }
+    }
+}
+
+/// 8 lanes in an AVX-512 register. Only constructed inside functions compiled with
+/// `#[target_feature(enable = "avx512f,avx2,fma")]` that run after the CPU was checked for AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct SinCos8(std::arch::x86_64::__m512d);
+
+#[cfg(target_arch = "x86_64")]
+impl SinCosLanes for SinCos8 {
+    const N: usize = 8;
+    #[inline(always)]
+    fn load_upto(x: &[f64]) -> Self {
+        use std::arch::x86_64::*;
+        if x.len() >= 8 {
+            unsafe { SinCos8(_mm512_loadu_pd(x.as_ptr())) }
+        } else {
+            // the masked-off lanes are not read
+            let m = ((1u32 << x.len()) - 1) as __mmask8;
+            unsafe { SinCos8(_mm512_maskz_loadu_pd(m, x.as_ptr())) }
+        }
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f64]) {
+        let out: &mut [f64; 8] = (&mut out[..8]).try_into().expect("8 lanes");
+        unsafe { std::arch::x86_64::_mm512_storeu_pd(out.as_mut_ptr(), self.0) }
+    }
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        unsafe { SinCos8(std::arch::x86_64::_mm512_set1_pd(v)) }
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        unsafe { SinCos8(std::arch::x86_64::_mm512_add_pd(self.0, o.0)) }
+    }
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        unsafe { SinCos8(std::arch::x86_64::_mm512_sub_pd(self.0, o.0)) }
+    }
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        unsafe { SinCos8(std::arch::x86_64::_mm512_mul_pd(self.0, o.0)) }
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        unsafe { SinCos8(std::arch::x86_64::_mm512_fmadd_pd(self.0, b.0, c.0)) }
+    }
+    #[inline(always)]
+    fn neg_mul_add(self, b: Self, c: Self) -> Self {
+        unsafe { SinCos8(std::arch::x86_64::_mm512_fnmadd_pd(self.0, b.0, c.0)) }
+    }
+    #[inline(always)]
+    fn not_below(self, limit: Self) -> u32 {
+        use std::arch::x86_64::*;
+        unsafe { _mm512_cmp_pd_mask::<_CMP_NLT_UQ>(_mm512_abs_pd(self.0), limit.0) as u32 }
+    }
+    #[inline(always)]
+    fn quadrant(jm: Self, s: Self, c: Self) -> (Self, Self) {
+        use std::arch::x86_64::*;
+        unsafe {
+            let n = _mm512_castpd_si512(jm.0);
+            let odd = _mm512_test_epi64_mask(n, _mm512_set1_epi64(1));
+            let sv = _mm512_mask_blend_pd(odd, s.0, c.0);
+            let cv = _mm512_mask_blend_pd(odd, c.0, s.0);
+            let sign = _mm512_set1_epi64(i64::MIN);
+            let ss = _mm512_and_si512(_mm512_slli_epi64::<62>(n), sign);
+            let sc = _mm512_and_si512(
+                _mm512_slli_epi64::<62>(_mm512_xor_si512(n, _mm512_slli_epi64::<1>(n))),
+                sign,
+            );
+            (
+                SinCos8(_mm512_castsi512_pd(_mm512_xor_si512(
+                    _mm512_castpd_si512(sv),
+                    ss,
+                ))),
+                SinCos8(_mm512_castsi512_pd(_mm512_xor_si512(
+                    _mm512_castpd_si512(cv),
+                    sc,
+                ))),
+            )
+        }
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod sincos_lanes_tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[target_feature(enable = "avx2,fma")]
+    fn avx2(x: &[f64; 8]) -> ([f64; 8], [f64; 8], u32) {
+        lanes::<SinCos4>(x)
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn avx512(x: &[f64; 8]) -> ([f64; 8], [f64; 8], u32) {
+        lanes::<SinCos8>(x)
+    }
+
+    #[inline(always)]
+    fn lanes<L: SinCosLanes>(x: &[f64; 8]) -> ([f64; 8], [f64; 8], u32) {
+        let (mut s, mut c, mut big) = ([0.0; 8], [0.0; 8], 0);
+        for i in (0..8).step_by(L::N) {
+            let v = L::load_upto(&x[i..]);
+            big |= v.not_below(L::splat(SIN_COS_LANES_LIMIT)) << i;
+            let (sv, cv) = sin_cos_lanes(v);
+            sv.store(&mut s[i..]);
+            cv.store(&mut c[i..]);
+        }
+        (s, c, big)
+    }
+
+    /// The vectorised sine/cosine (AVX2 and, where the CPU has it, AVX-512) is as accurate as the scalar one
+    /// (same bound against libm, within 2 ulp of it), flags exactly the arguments it must not take, and reads no
+    /// lane past a short input.
+    #[test]
+    fn sin_cos_lanes_match_libm() {
+        let (has2, has512) = (
+            crate::leg_ik::detect_avx2_fma(),
+            crate::leg_ik::detect_avx512(),
+        );
+        if !has2 {
+            return;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        for k in 0..40_000 {
+            let x: [f64; 8] = std::array::from_fn(|i| match (k + i) % 4 {
+                0 => rng.random_range(-4.0..4.0),
+                1 => rng.random_range(-100.0..100.0),
+                2 => rng.random_range(-1.2e5..1.2e5),
+                _ => (rng.random_range(-8i32..8) as f64) * std::f64::consts::FRAC_PI_4,
+            });
+            // SAFETY: the CPU has AVX2 and FMA (checked above).
+            let mut runs = vec![unsafe { avx2(&x) }];
+            if has512 {
+                // SAFETY: the CPU has AVX-512F (checked above).
+                runs.push(unsafe { avx512(&x) });
+            }
+            for (s, c, big) in runs {
+                for i in 0..8 {
+                    let want_big = x[i].abs() >= SIN_COS_LANES_LIMIT;
+                    assert_eq!(big >> i & 1 == 1, want_big, "x = {}", x[i]);
+                    if want_big {
+                        continue;
+                    }
+                    let (ss, cs) = sin_cos(x[i]);
+                    let e = (s[i] - x[i].sin()).abs().max((c[i] - x[i].cos()).abs());
+                    assert!(
+                        e < 1e-15 * x[i].abs().max(1.0),
+                        "x = {}: {} {}",
+                        x[i],
+                        s[i],
+                        c[i]
+                    );
+                    let d = (s[i] - ss).abs().max((c[i] - cs).abs());
+                    assert!(d <= 4.5e-16, "x = {}: lanes vs scalar {d:e}", x[i]);
+                }
+            }
+        }
+        // NaN is flagged; a short input is zero-padded
+        let mut x = [0.5; 8];
+        x[3] = f64::NAN;
+        // SAFETY: as above.
+        assert_eq!(unsafe { avx2(&x) }.2, 1 << 3);
+        if has512 {
+            #[target_feature(enable = "avx512f,avx2,fma")]
+            fn short(x: &[f64]) -> [f64; 8] {
+                let mut c = [9.0; 8];
+                sin_cos_lanes(SinCos8::load_upto(x)).1.store(&mut c);
+                c
+            }
+            // SAFETY: as above.
+            let c = unsafe { short(&[0.5, 0.5, 0.5]) };
+            assert_eq!(c[3..], [1.0; 5]);
+            assert!(unsafe { avx512(&x) }.2 == 1 << 3);
+        }
+    }
+}

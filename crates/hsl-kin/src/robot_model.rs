@@ -8,7 +8,7 @@ use serde::Deserialize;
 use crate::arm_ik::ArmIk;
 use crate::dh_chain::{DhChain, FilePose, JointStep, parse_chains, read_text};
 use crate::error::KinError;
-use crate::fast_math::sin_cos_array;
+use crate::fast_math::{SIN_COS_LANES_LIMIT, SinCosLanes, sin_cos_array, sin_cos_lanes};
 use crate::frame::{Frame, Frame4, Lane4};
 use crate::head_ik::HeadIk;
 use crate::leg_ik::LegIk;
@@ -134,8 +134,8 @@ pub struct RobotModel {
     /// Whole-robot FK as a flat program: per chain its base, each joint's specialised step and link frame,
     /// and its tool, precompiled at load time.
     fk: Vec<FkChain>,
-    /// Whether the CPU has AVX2 and FMA (then FK runs a build of the same code using them).
-    avx2_fma: bool,
+    /// Which build of the whole-robot FK runs (chosen at load time from the CPU's features).
+    fk_build: FkBuild,
     legs: [LegIk; 2],
     arms: [ArmIk; 2],
     head: HeadIk,
@@ -291,7 +291,7 @@ impl RobotModel {
             theta_offset,
             theta_sign,
             fk,
-            avx2_fma: crate::leg_ik::detect_avx2_fma(),
+            fk_build: FkBuild::detect(),
             legs,
             arms,
             head,
@@ -359,55 +359,156 @@ impl RobotModel {
                 got: out.len(),
             });
         }
+        match self.fk_build {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Avx512` is chosen only if the running CPU supports AVX-512F, AVX2 and FMA (load time).
+            FkBuild::Avx512 => unsafe { self.forward_all_avx512(q, out) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Avx2` is chosen only if the running CPU supports AVX2 and FMA (checked at load time).
+            FkBuild::Avx2 => unsafe { self.forward_all_avx2(q, out) },
+            _ => self.forward_all_impl::<[f64; 4], PortableAngles>(q, out),
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn forward_all_avx2(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        out: &mut [IsometryMatrix3<f64>],
+    ) -> Result<(), KinError> {
+        self.forward_all_impl::<crate::frame::Avx, crate::fast_math::SinCos4>(q, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn forward_all_avx512(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        out: &mut [IsometryMatrix3<f64>],
+    ) -> Result<(), KinError> {
+        self.forward_all_impl::<crate::frame::Avx, crate::fast_math::SinCos8>(q, out)
+    }
+
+    /// `out.len()` is the frame count (checked by the caller).
+    #[inline(always)]
+    fn forward_all_impl<V: Lane4, A: FkAngles>(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        out: &mut [IsometryMatrix3<f64>],
+    ) -> Result<(), KinError> {
+        let (mut s, mut c) = ([0.0; ANGLES], [0.0; ANGLES]);
+        self.angles::<A>(q, &mut s, &mut c)?;
+        assert!(out.len() >= FIRST_FIXED);
+        out[0] = IsometryMatrix3::identity();
+        self.run_fk(
+            &s,
+            &c,
+            #[inline(always)]
+            // SAFETY: `run_fk` hands out indices below FIRST_FIXED <= out.len() (asserted above).
+            |k, f: &Frame<V>| f.write_iso(unsafe { out.get_unchecked_mut(k) }),
+        );
+        for (o, f) in out[FIRST_FIXED..].iter_mut().zip(&self.fixed) {
+            *o = *f;
+        }
+        Ok(())
+    }
+
+    /// The sines and cosines of the 20 D-H angles `theta_offset + theta_sign * q` (entries 20..24 are padding),
+    /// into `s` and `c`, or the error for a non-finite angle: the build's vectorised path where every angle is finite and small
+    /// enough for it, the careful portable one otherwise.
+    #[inline(always)]
+    fn angles<A: FkAngles>(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        s: &mut [f64; ANGLES],
+        c: &mut [f64; ANGLES],
+    ) -> Result<(), KinError> {
+        if A::fast(self, q, s, c) {
+            Ok(())
+        } else if A::VECTOR {
+            self.angles_cold(q, s, c)
+        } else {
+            self.angles_checked(q, s, c)
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn angles_cold(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        s: &mut [f64; ANGLES],
+        c: &mut [f64; ANGLES],
+    ) -> Result<(), KinError> {
+        self.angles_checked(q, s, c)
+    }
+
+    /// The portable [`RobotModel::angles`]: checks that `q` is finite, then [`sin_cos_array`] (which takes any
+    /// finite angle).
+    #[inline(always)]
+    fn angles_checked(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        s: &mut [f64; ANGLES],
+        c: &mut [f64; ANGLES],
+    ) -> Result<(), KinError> {
         if !all_finite(q) {
             return Err(KinError::NonFinite {
                 chain: "robot".into(),
                 which: "joint angle",
             });
         }
-        #[cfg(target_arch = "x86_64")]
-        if self.avx2_fma {
-            // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked at load time).
-            unsafe { self.forward_all_avx2(q, out) };
-            return Ok(());
-        }
-        self.forward_all_impl::<[f64; 4]>(q, out);
-        Ok(())
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn forward_all_avx2(&self, q: &[f64; NUM_JOINTS], out: &mut [IsometryMatrix3<f64>]) {
-        self.forward_all_impl::<crate::frame::Avx>(q, out)
-    }
-
-    #[inline(always)]
-    fn forward_all_impl<V: Lane4>(&self, q: &[f64; NUM_JOINTS], out: &mut [IsometryMatrix3<f64>]) {
-        out[0] = IsometryMatrix3::identity();
-        self.run_fk(
-            q,
-            #[inline(always)]
-            |k, f: &Frame<V>| f.write_iso(&mut out[k]),
-        );
-        for (o, f) in out[1 + NUM_JOINTS + 5..].iter_mut().zip(&self.fixed) {
-            *o = *f;
-        }
-    }
-
-    /// Runs the FK program, handing every joint link frame (index `1 + id - 1`) and chain tip (index
-    /// `1 + NUM_JOINTS + chain`) to `write`.
-    #[inline(always)]
-    fn run_fk<V: Lane4>(&self, q: &[f64; NUM_JOINTS], mut write: impl FnMut(usize, &Frame<V>)) {
-        // all 20 D-H angles' sines and cosines at once (vectorised)
         let mut theta = [0.0; NUM_JOINTS];
         for k in 0..NUM_JOINTS {
             theta[k] = self.theta_offset[k] + self.theta_sign[k] * q[k];
         }
-        let (s, c) = sin_cos_array(&theta);
+        let (s20, c20) = sin_cos_array(&theta);
+        s[..NUM_JOINTS].copy_from_slice(&s20);
+        c[..NUM_JOINTS].copy_from_slice(&c20);
+        Ok(())
+    }
+
+    /// [`RobotModel::angles`] in lanes of `L`; false if some angle is not finite or too large for
+    /// [`sin_cos_lanes`] (the one test covers both: a finite `q` gives a finite angle).
+    #[inline(always)]
+    fn angles_lanes<L: SinCosLanes>(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        s: &mut [f64; ANGLES],
+        c: &mut [f64; ANGLES],
+    ) -> bool {
+        let mut bad = 0;
+        let mut i = 0;
+        while i < NUM_JOINTS {
+            // sign * q is exact (sign = +-1), so the fused form rounds as `offset + sign * q` does
+            let th = L::load_upto(&self.theta_sign[i..])
+                .mul_add(L::load_upto(&q[i..]), L::load_upto(&self.theta_offset[i..]));
+            bad |= th.not_below(L::splat(SIN_COS_LANES_LIMIT));
+            let (sv, cv) = sin_cos_lanes(th);
+            sv.store(&mut s[i..]);
+            cv.store(&mut c[i..]);
+            i += L::N;
+        }
+        bad == 0
+    }
+
+    /// Runs the FK program on the angles' sines `s` and cosines `c`, handing every joint link frame (index
+    /// `1 + id - 1`) and chain tip (index `1 + NUM_JOINTS + chain`) to `write`.
+    #[inline(always)]
+    fn run_fk<V: Lane4>(
+        &self,
+        s: &[f64; ANGLES],
+        c: &[f64; ANGLES],
+        mut write: impl FnMut(usize, &Frame<V>),
+    ) {
         for (ci, ch) in self.fk.iter().enumerate() {
             let mut f = Frame::<V>::load(&ch.base);
             for j in &ch.joints {
-                f.step(&j.step, (s[j.q], c[j.q]));
+                debug_assert!(j.q < NUM_JOINTS);
+                // SAFETY: every `FkJoint::q` is a joint index below NUM_JOINTS (built so in `from_strs`)
+                let sc = unsafe { (*s.get_unchecked(j.q), *c.get_unchecked(j.q)) };
+                f.step(&j.step, sc);
                 match &j.link {
                     None => write(1 + j.q, &f),
                     Some(t) => write(1 + j.q, &f.compose(t)),
@@ -419,22 +520,47 @@ impl RobotModel {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn forward_all_rowmajor_avx2(&self, q: &[f64; NUM_JOINTS], out: &mut [f64]) {
-        self.forward_all_rowmajor_impl::<crate::frame::Avx>(q, out)
+    fn forward_all_rowmajor_avx2(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        out: &mut [f64],
+    ) -> Result<(), KinError> {
+        self.forward_all_rowmajor_impl::<crate::frame::Avx, crate::fast_math::SinCos4>(q, out)
     }
 
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn forward_all_rowmajor_avx512(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        out: &mut [f64],
+    ) -> Result<(), KinError> {
+        self.forward_all_rowmajor_impl::<crate::frame::Avx, crate::fast_math::SinCos8>(q, out)
+    }
+
+    /// `out.len()` is 16 times the frame count (checked by the caller).
     #[inline(always)]
-    fn forward_all_rowmajor_impl<V: Lane4>(&self, q: &[f64; NUM_JOINTS], out: &mut [f64]) {
+    fn forward_all_rowmajor_impl<V: Lane4, A: FkAngles>(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        out: &mut [f64],
+    ) -> Result<(), KinError> {
+        let (mut s, mut c) = ([0.0; ANGLES], [0.0; ANGLES]);
+        self.angles::<A>(q, &mut s, &mut c)?;
         let rows: &mut [[f64; 16]] = out.as_chunks_mut::<16>().0;
+        assert!(rows.len() >= FIRST_FIXED);
         rows[0] = crate::pose::to_rowmajor(&IsometryMatrix3::identity());
         self.run_fk(
-            q,
+            &s,
+            &c,
             #[inline(always)]
-            |k, f: &Frame<V>| f.write_rowmajor(&mut rows[k]),
+            // SAFETY: `run_fk` hands out indices below FIRST_FIXED <= rows.len() (asserted above).
+            |k, f: &Frame<V>| f.write_rowmajor(unsafe { rows.get_unchecked_mut(k) }),
         );
-        for (o, f) in rows[1 + NUM_JOINTS + 5..].iter_mut().zip(&self.fixed) {
+        for (o, f) in rows[FIRST_FIXED..].iter_mut().zip(&self.fixed) {
             *o = crate::pose::to_rowmajor(f);
         }
+        Ok(())
     }
 
     /// [`RobotModel::forward_all`] into a new vector.
@@ -462,20 +588,15 @@ impl RobotModel {
                 got: out.len(),
             });
         }
-        if !all_finite(q) {
-            return Err(KinError::NonFinite {
-                chain: "robot".into(),
-                which: "joint angle",
-            });
+        match self.fk_build {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Avx512` is chosen only if the running CPU supports AVX-512F, AVX2 and FMA (load time).
+            FkBuild::Avx512 => unsafe { self.forward_all_rowmajor_avx512(q, out) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Avx2` is chosen only if the running CPU supports AVX2 and FMA (checked at load time).
+            FkBuild::Avx2 => unsafe { self.forward_all_rowmajor_avx2(q, out) },
+            _ => self.forward_all_rowmajor_impl::<[f64; 4], PortableAngles>(q, out),
         }
-        #[cfg(target_arch = "x86_64")]
-        if self.avx2_fma {
-            // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked at load time).
-            unsafe { self.forward_all_rowmajor_avx2(q, out) };
-            return Ok(());
-        }
-        self.forward_all_rowmajor_impl::<[f64; 4]>(q, out);
-        Ok(())
     }
 
     /// Gathers one chain's joint angles out of a 20-vector in ID order.
@@ -495,6 +616,78 @@ fn all_finite(q: &[f64; NUM_JOINTS]) -> bool {
         z += v * 0.0;
     }
     !z.is_nan()
+}
+
+/// Entries of the sine and cosine arrays of the FK (the 20 angles, padded to whole AVX-512 registers).
+const ANGLES: usize = 24;
+/// Index of the first fixed frame in the FK output (after the chest, the 20 link frames and the 5 chain tips).
+const FIRST_FIXED: usize = 1 + NUM_JOINTS + 5;
+
+/// The builds of the whole-robot FK.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum FkBuild {
+    Portable,
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    Avx2,
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    Avx512,
+}
+
+impl FkBuild {
+    /// The fastest build the running CPU supports (see [`crate::leg_ik::detect_avx512`] for the environment
+    /// variables that force a slower one).
+    fn detect() -> FkBuild {
+        if crate::leg_ik::detect_avx512() {
+            FkBuild::Avx512
+        } else if crate::leg_ik::detect_avx2_fma() {
+            FkBuild::Avx2
+        } else {
+            FkBuild::Portable
+        }
+    }
+}
+
+/// How a build of the FK computes the D-H angles' sines and cosines.
+trait FkAngles {
+    /// Whether [`FkAngles::fast`] is a vectorised path (a `None` from it is then the rare case).
+    const VECTOR: bool;
+    /// Writes the sines and cosines and returns true, or returns false where the careful portable path must
+    /// decide.
+    fn fast(
+        model: &RobotModel,
+        q: &[f64; NUM_JOINTS],
+        s: &mut [f64; ANGLES],
+        c: &mut [f64; ANGLES],
+    ) -> bool;
+}
+
+/// The portable build: always the careful path.
+struct PortableAngles;
+
+impl FkAngles for PortableAngles {
+    const VECTOR: bool = false;
+    #[inline(always)]
+    fn fast(
+        _: &RobotModel,
+        _: &[f64; NUM_JOINTS],
+        _: &mut [f64; ANGLES],
+        _: &mut [f64; ANGLES],
+    ) -> bool {
+        false
+    }
+}
+
+impl<L: SinCosLanes> FkAngles for L {
+    const VECTOR: bool = true;
+    #[inline(always)]
+    fn fast(
+        model: &RobotModel,
+        q: &[f64; NUM_JOINTS],
+        s: &mut [f64; ANGLES],
+        c: &mut [f64; ANGLES],
+    ) -> bool {
+        model.angles_lanes::<L>(q, s, c)
+    }
 }
 
 /// One chain of the whole-robot FK program.
@@ -538,15 +731,34 @@ mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// The AVX2+FMA FK build, the portable build and the row-major writer agree (FMA only changes rounding),
-    /// and the row-major output has the bottom row 0 0 0 1.
+    /// The FK builds the CPU has (AVX-512, AVX2+FMA, portable) and the row-major writer agree (FMA only changes
+    /// rounding), the row-major output has the bottom row 0 0 0 1, and every build rejects a non-finite angle
+    /// without writing anything.
     #[test]
     fn fk_builds_and_layouts_agree() {
-        let mut fast = RobotModel::builtin().unwrap();
-        let mut portable = fast.clone();
-        portable.avx2_fma = false;
-        let have = crate::leg_ik::detect_avx2_fma();
-        fast.avx2_fma = have;
+        let mut portable = RobotModel::builtin().unwrap();
+        portable.fk_build = FkBuild::Portable;
+        let mut builds = vec![];
+        if crate::leg_ik::detect_avx2_fma() {
+            let mut m = portable.clone();
+            m.fk_build = FkBuild::Avx2;
+            builds.push(m);
+        }
+        if crate::leg_ik::detect_avx512() {
+            let mut m = portable.clone();
+            m.fk_build = FkBuild::Avx512;
+            builds.push(m);
+        }
+        // HSL_KIN_PORTABLE / HSL_KIN_NO_AVX512 leave fewer builds; the portable one is compared with itself then
+        if builds.is_empty() {
+            builds.push(portable.clone());
+        }
+        for fast in &builds {
+            fk_build_agrees(fast, &portable);
+        }
+    }
+
+    fn fk_build_agrees(fast: &RobotModel, portable: &RobotModel) {
         let lim = fast.joint_limits();
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let n = fast.frame_count();
@@ -568,6 +780,32 @@ mod tests {
                         assert_eq!(rows_p[16 * k + 4 * r + c], hb[(r, c)], "frame {k}");
                     }
                 }
+            }
+        }
+        // angles past the vectorised range take the careful path; non-finite ones are an error, output untouched
+        let mut q = [0.1; NUM_JOINTS];
+        q[5] = 3.0e5;
+        let (a, b) = (
+            fast.forward_all_vec(&q).unwrap(),
+            portable.forward_all_vec(&q).unwrap(),
+        );
+        for k in 0..n {
+            let e = (a[k].to_homogeneous() - b[k].to_homogeneous()).abs().max();
+            assert!(e < 1e-14, "frame {k}: {e:e}");
+        }
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in [0, 17, 19] {
+                let mut q = [0.2; NUM_JOINTS];
+                q[i] = bad;
+                let mut frames = vec![IsometryMatrix3::translation(9.0, 9.0, 9.0); n];
+                assert!(matches!(
+                    fast.forward_all(&q, &mut frames),
+                    Err(KinError::NonFinite { .. })
+                ));
+                assert!(frames.iter().all(|f| f.translation.vector.x == 9.0));
+                rows.fill(9.0);
+                assert!(fast.forward_all_rowmajor(&q, &mut rows).is_err());
+                assert!(rows.iter().all(|&v| v == 9.0));
             }
         }
     }
