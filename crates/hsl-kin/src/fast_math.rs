@@ -376,20 +376,21 @@ pub(crate) fn sin_cos_lanes<L: SinCosLanes>(x: L) -> (L, L) {
     let y = j.neg_mul_add(k(PIO2_1), x);
     let y = j.neg_mul_add(k(PIO2_1T), y);
     let z = y.mul(y);
-    let ps = z.mul_add(k(S6), k(S5));
-    let ps = z.mul_add(ps, k(S4));
-    let ps = z.mul_add(ps, k(S3));
-    let ps = z.mul_add(ps, k(S2));
-    let ps = z.mul_add(ps, k(S1));
-    let pc = z.mul_add(k(C6), k(C5));
-    let pc = z.mul_add(pc, k(C4));
-    let pc = z.mul_add(pc, k(C3));
-    let pc = z.mul_add(pc, k(C2));
-    let pc = z.mul_add(pc, k(C1));
+    // the polynomials in Estrin's scheme (pairs, then z^2): 3 dependent steps instead of Horner's 5, for the
+    // latency of a few independent registers
+    let z2 = z.mul(z);
+    let ps = z2.mul_add(
+        z2.mul_add(z.mul_add(k(S6), k(S5)), z.mul_add(k(S4), k(S3))),
+        z.mul_add(k(S2), k(S1)),
+    );
+    let pc = z2.mul_add(
+        z2.mul_add(z.mul_add(k(C6), k(C5)), z.mul_add(k(C4), k(C3))),
+        z.mul_add(k(C2), k(C1)),
+    );
     let s = y.mul(z).mul_add(ps, y);
     let hz = z.mul(k(0.5));
     let w = k(1.0).sub(hz);
-    let c = w.add(z.mul(z).mul_add(pc, k(1.0).sub(w).sub(hz)));
+    let c = w.add(z2.mul_add(pc, k(1.0).sub(w).sub(hz)));
     L::quadrant(jm, s, c)
 }
 

@@ -13,6 +13,8 @@ pub(crate) trait Lane4: Copy {
     /// Stores lanes 0..3 (lane 3 is not touched).
     fn store3(self, out: &mut [f64; 3]);
     fn splat(x: f64) -> Self;
+    /// `splat(*x)` (one broadcast load on AVX).
+    fn splat_ref(x: &f64) -> Self;
     fn neg(self) -> Self;
     /// `self * b + c` (fused where the hardware has it).
     fn mul_add(self, b: Self, c: Self) -> Self;
@@ -37,6 +39,10 @@ impl Lane4 for [f64; 4] {
     #[inline(always)]
     fn splat(x: f64) -> Self {
         [x; 4]
+    }
+    #[inline(always)]
+    fn splat_ref(x: &f64) -> Self {
+        [*x; 4]
     }
     #[inline(always)]
     fn neg(self) -> Self {
@@ -87,6 +93,10 @@ impl Lane4 for Avx {
     #[inline(always)]
     fn splat(x: f64) -> Self {
         unsafe { Avx(std::arch::x86_64::_mm256_set1_pd(x)) }
+    }
+    #[inline(always)]
+    fn splat_ref(x: &f64) -> Self {
+        unsafe { Avx(std::arch::x86_64::_mm256_broadcast_sd(x)) }
     }
     #[inline(always)]
     fn neg(self) -> Self {
@@ -203,6 +213,12 @@ impl<V: Lane4> Frame<V> {
     /// MRL-HSL joint.
     #[inline(always)]
     pub(crate) fn step(&mut self, j: &JointStep, (st, ct): (f64, f64)) {
+        self.step_splat(j, V::splat(st), V::splat(ct));
+    }
+
+    /// [`Frame::step`] with sin and cos of theta already in every lane.
+    #[inline(always)]
+    pub(crate) fn step_splat(&mut self, j: &JointStep, st: V, ct: V) {
         // a and d are applied unconditionally: a multiply-add by 0 is exact and cheaper than a branch
         self.p = self.c0.mul_add(V::splat(j.a), self.p);
         let (c1, c2) = match j.twist {
@@ -217,7 +233,6 @@ impl<V: Lane4> Frame<V> {
                 )
             }
         };
-        let (st, ct) = (V::splat(st), V::splat(ct));
         let n0 = self.c0.mul_add(ct, c1.mul(st));
         let n1 = c1.mul_add(ct, self.c0.mul(st).neg());
         self.p = c2.mul_add(V::splat(j.d), self.p);

@@ -507,11 +507,13 @@ impl RobotModel {
             for j in &ch.joints {
                 debug_assert!(j.q < NUM_JOINTS);
                 // SAFETY: every `FkJoint::q` is a joint index below NUM_JOINTS (built so in `from_strs`)
-                let sc = unsafe { (*s.get_unchecked(j.q), *c.get_unchecked(j.q)) };
-                f.step(&j.step, sc);
-                match &j.link {
-                    None => write(1 + j.q, &f),
-                    Some(t) => write(1 + j.q, &f.compose(t)),
+                let (st, ct) = unsafe { (s.get_unchecked(j.q), c.get_unchecked(j.q)) };
+                f.step_splat(&j.step, V::splat_ref(st), V::splat_ref(ct));
+                // the D-H frame is written first and, for a link frame that is not the identity (rare),
+                // overwritten: no merge of the two cases on the common path
+                write(1 + j.q, &f);
+                if let Some(t) = &j.link {
+                    write(1 + j.q, &f.compose(t));
                 }
             }
             write(1 + NUM_JOINTS + ci, &f.compose(&ch.tool));
