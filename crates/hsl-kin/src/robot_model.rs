@@ -361,7 +361,7 @@ impl RobotModel {
         }
         match self.fk_build {
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: `Avx512` is chosen only if the running CPU supports AVX-512F, AVX2 and FMA (load time).
+            // SAFETY: `Avx512` is chosen only if the CPU supports AVX-512F/VL, AVX2 and FMA (load time).
             FkBuild::Avx512 => unsafe { self.forward_all_avx512(q, out) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Avx2` is chosen only if the running CPU supports AVX2 and FMA (checked at load time).
@@ -381,7 +381,7 @@ impl RobotModel {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx2,fma")]
+    #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
     fn forward_all_avx512(
         &self,
         q: &[f64; NUM_JOINTS],
@@ -531,7 +531,7 @@ impl RobotModel {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx2,fma")]
+    #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
     fn forward_all_rowmajor_avx512(
         &self,
         q: &[f64; NUM_JOINTS],
@@ -592,7 +592,7 @@ impl RobotModel {
         }
         match self.fk_build {
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: `Avx512` is chosen only if the running CPU supports AVX-512F, AVX2 and FMA (load time).
+            // SAFETY: `Avx512` is chosen only if the CPU supports AVX-512F/VL, AVX2 and FMA (load time).
             FkBuild::Avx512 => unsafe { self.forward_all_rowmajor_avx512(q, out) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Avx2` is chosen only if the running CPU supports AVX2 and FMA (checked at load time).
@@ -639,13 +639,26 @@ impl FkBuild {
     /// The fastest build the running CPU supports (see [`crate::leg_ik::detect_avx512`] for the environment
     /// variables that force a slower one).
     fn detect() -> FkBuild {
-        if crate::leg_ik::detect_avx512() {
+        if detect_avx512_vl() {
             FkBuild::Avx512
         } else if crate::leg_ik::detect_avx2_fma() {
             FkBuild::Avx2
         } else {
             FkBuild::Portable
         }
+    }
+}
+
+/// [`crate::leg_ik::detect_avx512`] and AVX-512VL (the FK's AVX-512 build also stores 256-bit registers under
+/// masks).
+fn detect_avx512_vl() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        crate::leg_ik::detect_avx512() && std::is_x86_feature_detected!("avx512vl")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
@@ -746,7 +759,7 @@ mod tests {
             m.fk_build = FkBuild::Avx2;
             builds.push(m);
         }
-        if crate::leg_ik::detect_avx512() {
+        if detect_avx512_vl() {
             let mut m = portable.clone();
             m.fk_build = FkBuild::Avx512;
             builds.push(m);
