@@ -72,6 +72,11 @@ impl<const N: usize, const B: usize> IkSolutions<N, B> {
         }
     }
 
+    /// All `B` slots, the unused ones included (which must be the empty branch).
+    #[cfg(test)]
+    pub(crate) fn slots(&self) -> &[IkBranch<N>; B] {
+        &self.branches
+    }
     /// The branches found.
     pub fn branches(&self) -> &[IkBranch<N>] {
         &self.branches[..self.len]
@@ -296,12 +301,6 @@ impl<const L: usize, const B: usize> BranchLanes<L, B> {
             }
         }
         (violation, worst)
-    }
-
-    /// Whether any branch exists.
-    #[inline(always)]
-    pub(crate) fn any(&self) -> bool {
-        self.keep.iter().any(|&k| k)
     }
 
     /// Writes the kept branches into `out` (which must be empty).
@@ -540,3 +539,267 @@ pub(crate) fn flat_batch<const I: usize, const K: usize, const B: usize>(
     }
     Ok(())
 }
+
+/// A SIMD lane type the per-target leg solve runs its branch stage on: `LANES` of the 8 branches per vector.
+pub(crate) trait BranchVec: crate::real::Real {
+    /// Lanes per vector (4 or 8).
+    const LANES: usize;
+    /// The vector of `a[0..LANES]`.
+    fn load(a: &[f64]) -> Self;
+    /// Stores the vector into `a[0..LANES]`.
+    fn store(self, a: &mut [f64]);
+    /// The vector `[a[i]; LANES]`.
+    #[inline(always)]
+    fn bcast(a: &[f64; 8], i: usize) -> Self {
+        Self::splat(a[i])
+    }
+    /// A constant lane mask: lane l set iff bit l of `bits`.
+    fn mask_bits(bits: u8) -> Self::Mask;
+}
+
+/// The servo angles of the 8 leg branches (vectors of `T::LANES` branches, `K` per joint: joint-major as in
+/// [`BranchLanes`]), their largest limit excess (0 when within) and its joint (first on ties, as a small
+/// integer value): the operations of [`lanes_from_theta`] and `BranchLanes::violations`, lane for lane, on the
+/// D-H angles `theta`.
+#[inline(always)]
+pub(crate) fn convert_branch_lanes<T: BranchVec, const K: usize>(
+    theta: &[[T; K]; 6],
+    lanes: &LaneMaps<48>,
+) -> ([[T; K]; 6], [T; K], [T; K]) {
+    let c = T::splat;
+    let mut q = [[c(0.0); K]; 6];
+    let mut viol = [c(0.0); K];
+    let mut worst = [c(0.0); K];
+    for j in 0..6 {
+        for g in 0..K {
+            let l = 8 * j + g * T::LANES;
+            let x = T::load(&lanes.sign[l..]) * (theta[j][g] - T::load(&lanes.offset[l..]));
+            let mut v = if lanes.short_wrap {
+                let v = T::select(x.gt(c(PI)), x - c(TAU), x);
+                T::select(v.le(c(-PI)), v + c(TAU), v)
+            } else {
+                let mut v = T::select(x.gt(c(PI)), x - c(TAU), x);
+                v = T::select(v.gt(c(PI)), v - c(TAU), v);
+                v = T::select(v.le(c(-PI)), v + c(TAU), v);
+                T::select(v.le(c(-PI)), v + c(TAU), v)
+            };
+            let (lower, upper) = (T::load(&lanes.lower[l..]), T::load(&lanes.upper[l..]));
+            if lanes.shift {
+                let down = v.gt(upper) & v.ge(T::load(&lanes.lower_up[l..]));
+                v = T::select(down, v - c(TAU), v);
+                let up = v.lt(lower) & v.le(T::load(&lanes.upper_down[l..]));
+                v = T::select(up, v + c(TAU), v);
+            }
+            q[j][g] = v;
+            // `f64::max` of the scalar pass: the limits are finite (checked by `DhChain::new`) and `v` is finite
+            // or NaN, so the two differ at most in the sign of a zero, and neither a zero nor a NaN is > the
+            // violation below
+            let e = (lower - v).max_sel(v - upper);
+            let gt = e.gt(viol[g]);
+            viol[g] = T::select(gt, e, viol[g]);
+            worst[g] = T::select(gt, c(j as f64), worst[g]);
+        }
+    }
+    (q, viol, worst)
+}
+
+/// Which of the 8 leg branches exist, from the regularity of the two knee-sign solves (branches 0, 1, 6, 7 come
+/// from the first, 2..6 from the second; see `LegFront::SRC`).
+#[inline(always)]
+pub(crate) fn leg_keep_bits(valid: [bool; 2]) -> u8 {
+    (if valid[0] { 0b1100_0011 } else { 0 }) | (if valid[1] { 0b0011_1100 } else { 0 })
+}
+
+#[cfg(target_arch = "x86_64")]
+mod branch_simd {
+    use super::{BranchVec, IkBranch, IkSolutions, LegSolutions};
+    use crate::real::avx2::{F4, M4, transpose};
+    use crate::real::avx512::{F8, M8};
+    use std::arch::x86_64::*;
+
+    /// The first 6 lanes of `v`.
+    #[inline(always)]
+    fn first6<V: Copy>(v: V) -> [f64; 6] {
+        assert!(size_of::<V>() >= 48);
+        // SAFETY: `V` is a SIMD vector of at least 6 f64 (checked above); every bit pattern is an f64.
+        let a: [f64; 6] = unsafe { std::mem::transmute_copy(&v) };
+        a
+    }
+
+    // SAFETY (every `unsafe` block below without its own comment): the intrinsics need AVX2 or AVX-512F, which
+    // the CPU has whenever an F4 or F8 exists (see their documentation); they touch no memory except through the
+    // given references.
+
+    impl BranchVec for F4 {
+        const LANES: usize = 4;
+        #[inline(always)]
+        fn load(a: &[f64]) -> F4 {
+            let a: &[f64; 4] = a[..4].try_into().expect("4 values");
+            unsafe { F4(_mm256_loadu_pd(a.as_ptr())) }
+        }
+        #[inline(always)]
+        fn store(self, a: &mut [f64]) {
+            let a: &mut [f64; 4] = (&mut a[..4]).try_into().expect("4 values");
+            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
+        fn mask_bits(bits: u8) -> M4 {
+            let m = |l: u8| -(((bits >> l) & 1) as i64);
+            unsafe {
+                M4(_mm256_castsi256_pd(_mm256_setr_epi64x(
+                    m(0),
+                    m(1),
+                    m(2),
+                    m(3),
+                )))
+            }
+        }
+    }
+
+    impl BranchVec for F8 {
+        const LANES: usize = 8;
+        #[inline(always)]
+        fn load(a: &[f64]) -> F8 {
+            let a: &[f64; 8] = a[..8].try_into().expect("8 values");
+            unsafe { F8(_mm512_loadu_pd(a.as_ptr())) }
+        }
+        #[inline(always)]
+        fn store(self, a: &mut [f64]) {
+            let a: &mut [f64; 8] = (&mut a[..8]).try_into().expect("8 values");
+            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
+        fn mask_bits(bits: u8) -> M8 {
+            M8(bits)
+        }
+    }
+
+    /// The kept branches (bits of `keep`, at least one) of the converted lanes, in branch order, every other slot
+    /// the empty branch, as `BranchLanes::fill` writes them (AVX-512 lanes). Built as a value, so that it is
+    /// stored straight into its destination (no zeroing first, no copy).
+    #[inline(always)]
+    pub(crate) fn fill_f8(q: &[[F8; 1]; 6], viol: F8, worst: F8, keep: u8) -> LegSolutions {
+        unsafe {
+            // the kept branches to the front, zeros behind (the empty branch's angles and violation)
+            let c = |v: F8| _mm512_maskz_compress_pd(keep, v.0);
+            let r = [
+                c(q[0][0]),
+                c(q[1][0]),
+                c(q[2][0]),
+                c(q[3][0]),
+                c(q[4][0]),
+                c(q[5][0]),
+            ];
+            let (v, w) = (c(viol), c(worst));
+            let len = keep.count_ones() as usize;
+            let live = ((1u32 << len) - 1) as u8;
+            let within = _mm512_cmp_pd_mask::<_CMP_LE_OQ>(v, _mm512_setzero_pd()) & live;
+            let w8 = _mm512_cvtepi32_epi8(_mm512_castsi256_si512(_mm512_cvttpd_epi32(w)));
+            let w8 = _mm_cvtsi128_si64(w8) as u64;
+            let mut va = [0.0; 8];
+            _mm512_storeu_pd(va.as_mut_ptr(), v);
+            // 6 x 8 -> 8 x 6 transpose: slot k = (r0[k], .., r5[k])
+            let t0 = _mm512_unpacklo_pd(r[0], r[1]); // slots 0 2 4 6 of joints 0, 1
+            let t1 = _mm512_unpackhi_pd(r[0], r[1]); // slots 1 3 5 7
+            let t2 = _mm512_unpacklo_pd(r[2], r[3]);
+            let t3 = _mm512_unpackhi_pd(r[2], r[3]);
+            let t4 = _mm512_unpacklo_pd(r[4], r[5]);
+            let t5 = _mm512_unpackhi_pd(r[4], r[5]);
+            // joints 0..4 of slots (0, 4), (2, 6) from t0, t2 and (1, 5), (3, 7) from t1, t3
+            let u04 = _mm512_shuffle_f64x2::<0b10_00_10_00>(t0, t2);
+            let u26 = _mm512_shuffle_f64x2::<0b11_01_11_01>(t0, t2);
+            let u15 = _mm512_shuffle_f64x2::<0b10_00_10_00>(t1, t3);
+            let u37 = _mm512_shuffle_f64x2::<0b11_01_11_01>(t1, t3);
+            let rows = [
+                _mm512_shuffle_f64x2::<0b00_00_10_00>(u04, t4),
+                _mm512_shuffle_f64x2::<0b00_00_10_00>(u15, t5),
+                _mm512_shuffle_f64x2::<0b01_01_10_00>(u26, t4),
+                _mm512_shuffle_f64x2::<0b01_01_10_00>(u37, t5),
+                _mm512_shuffle_f64x2::<0b10_10_11_01>(u04, t4),
+                _mm512_shuffle_f64x2::<0b10_10_11_01>(u15, t5),
+                _mm512_shuffle_f64x2::<0b11_11_11_01>(u26, t4),
+                _mm512_shuffle_f64x2::<0b11_11_11_01>(u37, t5),
+            ];
+            let mut branches = [IkBranch::EMPTY; 8];
+            for (k, row) in rows.into_iter().enumerate() {
+                branches[k] = IkBranch {
+                    q: first6(row),
+                    within_limits: (within >> k) & 1 != 0,
+                    violation: va[k],
+                    worst_joint: (w8 >> (8 * k)) as u8,
+                };
+            }
+            IkSolutions { branches, len }
+        }
+    }
+
+    /// [`fill_f8`] on AVX2 lanes (branches 0..4 and 4..8 per joint).
+    #[inline(always)]
+    pub(crate) fn fill_f4(
+        q: &[[F4; 2]; 6],
+        viol: [F4; 2],
+        worst: [F4; 2],
+        keep: u8,
+    ) -> LegSolutions {
+        unsafe {
+            // the kept branches to the front: all 8, branches 0, 1, 6, 7 or branches 2..6
+            let z = _mm256_setzero_pd();
+            let pack = |v: [F4; 2]| -> [__m256d; 2] {
+                match keep {
+                    0xff => [v[0].0, v[1].0],
+                    0b1100_0011 => [_mm256_blend_pd::<0b1100>(v[0].0, v[1].0), z],
+                    _ => [_mm256_permute2f128_pd::<0x21>(v[0].0, v[1].0), z],
+                }
+            };
+            let r = [
+                pack(q[0]),
+                pack(q[1]),
+                pack(q[2]),
+                pack(q[3]),
+                pack(q[4]),
+                pack(q[5]),
+            ];
+            let (v, w) = (pack(viol), pack(worst));
+            let len = keep.count_ones() as usize;
+            let live = ((1u32 << len) - 1) as u8;
+            let mut branches = [IkBranch::EMPTY; 8];
+            for h in 0..2 {
+                let within = (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(v[h], z)) as u8)
+                    & (live >> (4 * h));
+                let (mut va, mut wa) = ([0.0; 4], [0.0; 4]);
+                _mm256_storeu_pd(va.as_mut_ptr(), v[h]);
+                _mm256_storeu_pd(wa.as_mut_ptr(), w[h]);
+                let rows = transpose(r[0][h], r[1][h], r[2][h], r[3][h]);
+                let lo = _mm256_unpacklo_pd(r[4][h], r[5][h]); // joints 4, 5 of slots 0, 2
+                let hi = _mm256_unpackhi_pd(r[4][h], r[5][h]); // slots 1, 3
+                let tail = [
+                    _mm256_castpd256_pd128(lo),
+                    _mm256_castpd256_pd128(hi),
+                    _mm256_extractf128_pd::<1>(lo),
+                    _mm256_extractf128_pd::<1>(hi),
+                ];
+                for k in 0..4 {
+                    let mut q6 = [0.0; 6];
+                    q6[..4].copy_from_slice(&rows[k].to_array());
+                    q6[4..].copy_from_slice(&first2(tail[k]));
+                    branches[4 * h + k] = IkBranch {
+                        q: q6,
+                        within_limits: (within >> k) & 1 != 0,
+                        violation: va[k],
+                        worst_joint: wa[k] as u8,
+                    };
+                }
+            }
+            IkSolutions { branches, len }
+        }
+    }
+
+    /// The 2 lanes of `v`.
+    #[inline(always)]
+    fn first2(v: __m128d) -> [f64; 2] {
+        // SAFETY: 2 f64 lanes; every bit pattern is an f64.
+        unsafe { std::mem::transmute(v) }
+    }
+}
+#[cfg(target_arch = "x86_64")]
+pub(crate) use branch_simd::{fill_f4, fill_f8};

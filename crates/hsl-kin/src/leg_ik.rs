@@ -22,18 +22,21 @@ use nalgebra::IsometryMatrix3;
 use crate::dh_chain::DhChain;
 use crate::error::KinError;
 use crate::ik_solutions::{
-    BranchLanes, IkStatus, JointMap, LaneMaps, LegSolutions, RawFail, batch_row, lanes_from_theta,
-    pick_nearest,
+    BranchLanes, BranchVec, IkStatus, JointMap, LaneMaps, LegSolutions, RawFail, batch_row,
+    convert_branch_lanes, lanes_from_theta, leg_keep_bits, pick_nearest,
 };
+#[cfg(target_arch = "x86_64")]
+use crate::ik_solutions::{fill_f4, fill_f8};
 use crate::leg_batch::Refs;
 use crate::pose::RawPose;
 use crate::real::Real;
 
-/// A target pose as the caller gave it (checked inside the solver's AVX2 build).
+/// A target pose as the caller gave it (checked inside the solver's SIMD builds), or one already checked.
 #[derive(Clone, Copy)]
 enum PoseIn<'a> {
     Iso(&'a IsometryMatrix3<f64>),
     RowMajor(&'a [f64; 16]),
+    Checked(&'a RawPose),
 }
 
 /// The 8 branches x 6 joints of one leg solve as joint-major lanes.
@@ -156,45 +159,188 @@ impl LegIk {
         self.solve_checked(PoseIn::RowMajor(chest_from_sole))
     }
 
-    /// [`LegIk::solve`] including the input check, the whole of it in the AVX2+FMA build when the CPU has it (the
-    /// result is then built in place in the caller's memory, not copied out of an intermediate `Result`).
+    /// [`LegIk::solve`] including the input check, in the best build the CPU runs (see [`LegIk::solve_with`]).
     #[inline]
     fn solve_checked(&self, t: PoseIn<'_>) -> Result<LegSolutions, KinError> {
+        self.solve_with(t, |e| e.into_error(self.chain.name()))
+    }
+
+    /// The input check (unless already done) and the solve, failures mapped by `err`: in the AVX-512 build (the 8
+    /// atan2 and the branch stage 8 lanes wide), the AVX2+FMA build (4 lanes wide) or the portable one, whichever
+    /// the CPU runs (detected once in [`LegIk::new`]). The whole result, error included, is built inside the
+    /// build, as a value: it is written straight into the caller's memory, with no zeroing first and no copy.
+    #[inline]
+    fn solve_with<E>(
+        &self,
+        t: PoseIn<'_>,
+        err: impl FnOnce(RawFail) -> E,
+    ) -> Result<LegSolutions, E> {
         #[cfg(target_arch = "x86_64")]
-        if self.avx2_fma {
-            // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
-            return unsafe { self.solve_checked_avx2(t) };
+        {
+            if self.avx2_fma && self.avx512 {
+                // SAFETY: `avx512` is true only if the running CPU supports AVX-512F (checked in `new`), and
+                // `avx2_fma` that it supports AVX2 and FMA.
+                return unsafe { self.solve_avx512(t, err) };
+            }
+            if self.avx2_fma {
+                // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
+                return unsafe { self.solve_avx2(t, err) };
+            }
         }
-        self.solve_checked_impl(t)
+        self.solve_impl(t, err, |a, keep| self.finish_portable(a, keep))
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn solve_avx512<E>(
+        &self,
+        t: PoseIn<'_>,
+        err: impl FnOnce(RawFail) -> E,
+    ) -> Result<LegSolutions, E> {
+        use crate::real::avx512::F8;
+        self.solve_impl(t, err, |a, keep| {
+            let ang = crate::fast_math::atan2_1div(F8::load(&a.ys), F8::load(&a.xs));
+            let mut ang8 = [0.0; 8];
+            ang.store(&mut ang8);
+            self.finish_f8(&ang8, keep)
+        })
+    }
+
+    /// The AVX-512 build's branch stage: the kept branches (bits of `keep`) from the 8 atan2 results `ang8`.
+    /// Only for functions compiled with AVX-512F, AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn finish_f8(&self, ang8: &[f64; 8], keep: u8) -> LegSolutions {
+        use crate::real::avx512::F8;
+        let theta = branch_theta::<F8, 1>(ang8);
+        let (q, viol, worst) = convert_branch_lanes(&theta, &self.lanes);
+        fill_f8(&q, viol[0], worst[0], keep)
+    }
+
+    /// The AVX2 build's branch stage (see [`LegIk::finish_f8`]). Only for functions compiled with AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn finish_f4(&self, ang8: &[f64; 8], keep: u8) -> LegSolutions {
+        use crate::real::avx2::F4;
+        let theta = branch_theta::<F4, 2>(ang8);
+        let (q, viol, worst) = convert_branch_lanes(&theta, &self.lanes);
+        fill_f4(&q, viol, worst, keep)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn solve_checked_avx2(&self, t: PoseIn<'_>) -> Result<LegSolutions, KinError> {
-        self.solve_checked_impl(t)
+    fn solve_avx2<E>(
+        &self,
+        t: PoseIn<'_>,
+        err: impl FnOnce(RawFail) -> E,
+    ) -> Result<LegSolutions, E> {
+        use crate::real::avx2::F4;
+        self.solve_impl(t, err, |a, keep| {
+            let lo = crate::fast_math::atan2_1div(F4::load(&a.ys), F4::load(&a.xs));
+            let hi = crate::fast_math::atan2_1div(F4::load(&a.ys[4..]), F4::load(&a.xs[4..]));
+            let mut ang8 = [0.0; 8];
+            lo.store(&mut ang8);
+            hi.store(&mut ang8[4..]);
+            self.finish_f4(&ang8, keep)
+        })
     }
 
+    /// The portable build's branch stage (the reference the SIMD builds match bit for bit): the 8 atan2 one by
+    /// one, then every branch through [`LegFront::branch`], [`lanes_from_theta`] and `BranchLanes::fill`.
     #[inline(always)]
-    fn solve_checked_impl(&self, t: PoseIn<'_>) -> Result<LegSolutions, KinError> {
-        let t = match t {
-            PoseIn::Iso(t) => RawPose::from_iso(t),
-            PoseIn::RowMajor(t) => RawPose::from_rowmajor(t),
+    fn finish_portable(&self, a: &LegArgs<f64>, keep: u8) -> LegSolutions {
+        self.finish_portable_ang(&f64::atan2_8(&a.ys, &a.xs), keep)
+    }
+
+    /// [`LegIk::finish_portable`] after the atan2 (results `ang`).
+    #[inline(always)]
+    fn finish_portable_ang(&self, ang: &[f64; 8], keep: u8) -> LegSolutions {
+        let f = LegFront::<f64> {
+            th4p: ang[0],
+            th6a: ang[1],
+            t5: [ang[2], ang[3]],
+            t1: ang[4],
+            t2: ang[5],
+            t3: [ang[6], ang[7]],
+            valid: [true; 2],
+            overflow: false,
+            far: false,
+            near: false,
+            singular: false,
         };
-        // built in place (the return slot), with no intermediate copy of the 8 branches
-        let mut res = Ok(LegSolutions::default());
-        let mut lanes = LegLanes::EMPTY;
-        match t
-            .map_err(RawFail::from)
-            .and_then(|t| self.solve_lanes_impl(&t, &mut lanes))
-        {
-            Ok(()) => {
-                if let Ok(s) = &mut res {
-                    lanes.fill(s);
-                }
+        let mut theta = [0.0; 48];
+        let mut kb = [false; 8];
+        for b in 0..8 {
+            let t = f.branch(b);
+            for j in 0..6 {
+                theta[8 * j + b] = t[j];
             }
-            Err(e) => res = Err(e.into_error(self.chain.name())),
+            kb[b] = (keep >> b) & 1 != 0;
         }
-        res
+        let mut lanes = LegLanes::EMPTY;
+        lanes_from_theta(&theta, &self.lanes, &kb, &mut lanes);
+        lanes.solutions()
+    }
+
+    /// The solve on `f64` up to the eight atan2 and its failures in the order they are reported (mapped by `err`),
+    /// then `finish(args, kept branches)`.
+    #[inline(always)]
+    fn solve_impl<E>(
+        &self,
+        t: PoseIn<'_>,
+        err: impl FnOnce(RawFail) -> E,
+        finish: impl FnOnce(&LegArgs<f64>, u8) -> LegSolutions,
+    ) -> Result<LegSolutions, E> {
+        match self.front_checked(t) {
+            Ok((a, keep)) => Ok(finish(&a, keep)),
+            Err(e) => Err(err(e)),
+        }
+    }
+
+    /// The input check (unless already done), [`LegIk::front_args`] on `f64` and the failures, in the order they
+    /// are reported; the atan2 arguments and the kept branches (bit b: branch b exists).
+    #[inline(always)]
+    fn front_checked(&self, t: PoseIn<'_>) -> Result<(LegArgs<f64>, u8), RawFail> {
+        let checked;
+        let t = match t {
+            PoseIn::Iso(t) => {
+                checked = RawPose::from_iso(t)?;
+                &checked
+            }
+            PoseIn::RowMajor(t) => {
+                checked = RawPose::from_rowmajor(t)?;
+                &checked
+            }
+            PoseIn::Checked(t) => t,
+        };
+        let a = self.front_args::<f64>(&t.r, &t.p);
+        if a.overflow {
+            return Err(OVERFLOW);
+        }
+        if a.far {
+            return Err(RawFail::Unreachable {
+                which: "hip-ankle distance > thigh + tibia",
+                by: a.d2.sqrt() - self.sum,
+            });
+        }
+        if a.near {
+            return Err(RawFail::Unreachable {
+                which: "hip-ankle distance < |thigh - tibia|",
+                by: self.diff - a.d2.sqrt(),
+            });
+        }
+        if a.singular {
+            return Err(RawFail::Singular(
+                "hip centre on the ankle roll axis: ankle roll undetermined",
+            ));
+        }
+        let keep = leg_keep_bits(a.valid);
+        if keep == 0 {
+            return Err(RawFail::Singular(
+                "hip roll at +-90 deg: hip yaw and hip pitch axes aligned",
+            ));
+        }
+        Ok((a, keep))
     }
 
     /// The within-limits branch nearest `q_ref` [rad], or `OutsideLimits` naming the worst joint of the
@@ -384,29 +530,10 @@ impl LegIk {
         });
     }
 
-    /// The solver proper, on a validated target: dispatches to an AVX2+FMA build of the same code when the CPU
-    /// has it (detected once in [`LegIk::new`]).
+    /// The solver proper, on a validated target, in the best build the CPU runs (see [`LegIk::solve_with`]).
     #[inline]
     pub(crate) fn solve_raw(&self, chest_from_sole: &RawPose) -> Result<LegSolutions, RawFail> {
-        #[cfg(target_arch = "x86_64")]
-        if self.avx2_fma {
-            // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
-            return unsafe { self.solve_raw_avx2(chest_from_sole) };
-        }
-        self.solve_raw_impl(chest_from_sole)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn solve_raw_avx2(&self, chest_from_sole: &RawPose) -> Result<LegSolutions, RawFail> {
-        self.solve_raw_impl(chest_from_sole)
-    }
-
-    #[inline(always)]
-    fn solve_raw_impl(&self, chest_from_sole: &RawPose) -> Result<LegSolutions, RawFail> {
-        let mut lanes = LegLanes::EMPTY;
-        self.solve_lanes_impl(chest_from_sole, &mut lanes)
-            .map(|()| lanes.solutions())
+        self.solve_with(PoseIn::Checked(chest_from_sole), |e| e)
     }
 
     /// The closed form up to the angles, generic over a scalar or a block of lanes (one target per lane): the
@@ -415,6 +542,14 @@ impl LegIk {
     /// computes for it, bit for bit.
     #[inline(always)]
     pub(crate) fn front<T: Real>(&self, r: &[[T; 3]; 3], p: &[T; 3]) -> LegFront<T> {
+        let a = self.front_args(r, p);
+        LegFront::of(&a, T::atan2_8(&a.ys, &a.xs))
+    }
+
+    /// [`LegIk::front`] up to its eight atan2: their arguments and the failure flags (the per-target solver
+    /// evaluates the atan2 in its own lanes).
+    #[inline(always)]
+    pub(crate) fn front_args<T: Real>(&self, r: &[[T; 3]; 3], p: &[T; 3]) -> LegArgs<T> {
         let c = T::splat;
         // m = base_from_chest * chest_from_sole * tool_inv (the chain base is a pure translation on the
         // MRL-HSL legs: then only its offset is added)
@@ -512,14 +647,9 @@ impl LegIk {
         // [6 + k] hip pitch, for knee sign k = 0 (+), 1 (-).
         let ys = [s4p, -hy, cr0, cr1, s3 * n12, sn, py0, py1];
         let xs = [c4, hx, dt0, dt1, s3 * n02, -(s2 * s3) * n22, px0, px1];
-        let ang = T::atan2_8(&ys, &xs);
-        LegFront {
-            th4p: ang[0],
-            th6a: ang[1],
-            t5: [ang[2], ang[3]],
-            t1: ang[4],
-            t2: ang[5],
-            t3: [ang[6], ang[7]],
+        LegArgs {
+            ys,
+            xs,
             valid,
             overflow,
             far,
@@ -528,63 +658,27 @@ impl LegIk {
             d2,
         }
     }
-
-    /// The closed form proper: every branch as lanes, into `out`.
-    #[inline(always)]
-    fn solve_lanes_impl(
-        &self,
-        chest_from_sole: &RawPose,
-        out: &mut LegLanes,
-    ) -> Result<(), RawFail> {
-        let f = self.front::<f64>(&chest_from_sole.r, &chest_from_sole.p);
-        if f.overflow {
-            return Err(OVERFLOW);
-        }
-        if f.far {
-            return Err(RawFail::Unreachable {
-                which: "hip-ankle distance > thigh + tibia",
-                by: f.d2.sqrt() - self.sum,
-            });
-        }
-        if f.near {
-            return Err(RawFail::Unreachable {
-                which: "hip-ankle distance < |thigh - tibia|",
-                by: self.diff - f.d2.sqrt(),
-            });
-        }
-        if f.singular {
-            return Err(RawFail::Singular(
-                "hip centre on the ankle roll axis: ankle roll undetermined",
-            ));
-        }
-        // Assemble the 8 branches; combo order (knee +, roll a), (knee +, roll b), (knee -, roll a),
-        // (knee -, roll b). Flipping the roll branch (c6, s6 -> -c6, -s6) together with the knee sign reflects
-        // the planar ankle triangle: the ankle pitch becomes -th5 - pi and the hip Euler set (th1, th2, th3)
-        // becomes (th1 + pi, pi - th2, -th3), so the roll-b combos come from the roll-a solve of the other knee
-        // sign. Each combo has two hip Euler sets, (th1, th2, th3) and (th1 + pi, -th2, th3 + pi).
-        let mut theta = [0.0; 48];
-        let mut keep = [false; 8];
-        for b in 0..8 {
-            let t = f.branch(b);
-            for j in 0..6 {
-                theta[8 * j + b] = t[j];
-            }
-            keep[b] = f.valid[LegFront::<f64>::SRC[b]];
-        }
-        lanes_from_theta(&theta, &self.lanes, &keep, out);
-        if !out.any() {
-            return Err(RawFail::Singular(
-                "hip roll at +-90 deg: hip yaw and hip pitch axes aligned",
-            ));
-        }
-        Ok(())
-    }
 }
 
 /// `u . v`.
 #[inline(always)]
 fn dot<T: Real>(u: &[T; 3], v: &[T; 3]) -> T {
     u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+}
+
+/// The closed form of a leg solve up to its eight atan2 (see [`LegIk::front_args`]).
+pub(crate) struct LegArgs<T: Real> {
+    /// atan2 arguments: [0] knee, [1] ankle roll a, [2 + k] ankle pitch, [4] hip yaw, [5] hip roll,
+    /// [6 + k] hip pitch, for knee sign k = 0 (+), 1 (-).
+    pub ys: [T; 8],
+    pub xs: [T; 8],
+    /// As in [`LegFront`].
+    pub valid: [T::Mask; 2],
+    pub overflow: T::Mask,
+    pub far: T::Mask,
+    pub near: T::Mask,
+    pub singular: T::Mask,
+    pub d2: T,
 }
 
 /// The closed form of a leg solve up to its angles (see [`LegIk::front`]).
@@ -607,11 +701,27 @@ pub(crate) struct LegFront<T: Real> {
     pub far: T::Mask,
     pub near: T::Mask,
     pub singular: T::Mask,
-    /// Squared hip-ankle distance [m^2].
-    pub d2: T,
 }
 
 impl<T: Real> LegFront<T> {
+    /// The front part's angles from its atan2 arguments `a` and their results `ang`.
+    #[inline(always)]
+    pub fn of(a: &LegArgs<T>, ang: [T; 8]) -> LegFront<T> {
+        LegFront {
+            th4p: ang[0],
+            th6a: ang[1],
+            t5: [ang[2], ang[3]],
+            t1: ang[4],
+            t2: ang[5],
+            t3: [ang[6], ang[7]],
+            valid: a.valid,
+            overflow: a.overflow,
+            far: a.far,
+            near: a.near,
+            singular: a.singular,
+        }
+    }
+
     /// Which solve (knee sign of the roll-a solve) each branch comes from.
     pub const SRC: [usize; 8] = [0, 0, 1, 1, 1, 1, 0, 0];
 
@@ -637,6 +747,42 @@ impl<T: Real> LegFront<T> {
             [th1b, -th2, th3 + pi, th4, th5, th6]
         }
     }
+}
+
+/// The D-H angles of the 8 branches from the 8 atan2 results `ang` of [`LegIk::front_args`] (in the order of
+/// `LegFront`'s fields), joint by joint in vectors of `T::LANES` branches (`K` of them): the same operations
+/// on each lane as [`LegFront::branch`] on its branch.
+#[inline(always)]
+fn branch_theta<T: BranchVec, const K: usize>(ang: &[f64; 8]) -> [[T; K]; 6] {
+    assert_eq!(K * T::LANES, 8);
+    // lanes (branches) where: the roll branch is flipped (combos 1, 3); the Euler set is the second; the knee
+    // is minus; the angles come from the knee-minus solve (`LegFront::SRC`); hip yaw is t1 + pi
+    const FLIP: u8 = 0b1100_1100;
+    const ODD: u8 = 0b1010_1010;
+    const KNEE_MINUS: u8 = 0b1111_0000;
+    const SRC1: u8 = 0b0011_1100;
+    const YAW_PI: u8 = 0b0110_0110;
+    let pi = T::splat(std::f64::consts::PI);
+    let mut th = [[pi; K]; 6];
+    for g in 0..K {
+        let m = |bits: u8| T::mask_bits(bits >> (g * T::LANES));
+        let b = |i: usize| T::bcast(ang, i);
+        let t1 = b(4);
+        th[0][g] = T::select(m(YAW_PI), t1 + pi, t1);
+        let t2 = b(5);
+        let t2 = T::select(m(FLIP), pi - t2, t2);
+        th[1][g] = T::select(m(ODD), -t2, t2);
+        let t3 = T::select(m(SRC1), b(7), b(6));
+        let t3 = T::select(m(FLIP), -t3, t3);
+        th[2][g] = T::select(m(ODD), t3 + pi, t3);
+        let t4 = b(0);
+        th[3][g] = T::select(m(KNEE_MINUS), -t4, t4);
+        let t5 = T::select(m(SRC1), b(3), b(2));
+        th[4][g] = T::select(m(FLIP), -t5 - pi, t5);
+        let t6 = b(1);
+        th[5][g] = T::select(m(FLIP), t6 + pi, t6);
+    }
+    th
 }
 
 /// Whether the running CPU supports AVX2 and FMA (and `HSL_KIN_PORTABLE` is not set, which forces the portable
@@ -731,38 +877,118 @@ mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// The AVX2+FMA build and the portable build agree (the same IEEE operations; the explicit fused multiply-adds
-    /// are exact in both).
+    /// The AVX-512 build (where the CPU has it), the AVX2+FMA build and the portable build of the per-target
+    /// solve give the same result bit for bit: every slot of the solutions (angles, limit flags, violations,
+    /// worst joints, the empty slots behind the branches found) and every error, for 2 x 20 000 targets mixing
+    /// reachable, out-of-limit, unreachable, non-rigid and non-finite ones, on the built-in leg and on one with a
+    /// joint range past pi (the 2 pi shift into range).
     #[test]
     fn simd_and_portable_builds_agree() {
         let model = RobotModel::builtin().unwrap();
-        let chain = model.chain(ChainId::RLeg);
-        let mut fast = LegIk::new(chain).unwrap();
-        if !fast.avx2_fma {
+        let wide = crate::robot_model::BUILTIN_KINEMATICS_TOML.replacen(
+            "lower = -0.7853981633974483\nupper = 0.7853981633974483",
+            "lower = -0.5\nupper = 4.0",
+            1,
+        );
+        let wide = crate::dh_chain::parse_chains(&wide, "wide").unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let mut kept = [0usize; 9];
+        for chain in [model.chain(ChainId::RLeg), &wide[0]] {
+            let fast = LegIk::new(chain).unwrap();
+            let mut avx2 = fast.clone();
+            avx2.avx512 = false;
+            let mut portable = fast.clone();
+            portable.avx2_fma = false;
+            portable.avx512 = false;
+            let ref_builds = [&fast, &avx2];
+            for k in 0..20_000 {
+                let q: Vec<f64> = chain
+                    .joints()
+                    .iter()
+                    .map(|j| rng.random_range(j.lower - 0.5..=j.upper + 0.5))
+                    .collect();
+                let mut m = crate::pose::to_rowmajor(&chain.chest_from_tip(&q).unwrap());
+                match k % 10 {
+                    7 => m[3] += rng.random_range(-1.0..1.0),
+                    8 => m[rng.random_range(0..16)] = [f64::NAN, f64::INFINITY, 1e300, 2.0][k % 4],
+                    9 => m[rng.random_range(0..11)] += 1e-3,
+                    _ => {}
+                }
+                let want = portable.solve_rowmajor(&m);
+                if let Ok(s) = &want {
+                    kept[s.len()] += 1;
+                }
+                for ik in ref_builds {
+                    let got = ik.solve_rowmajor(&m);
+                    match (&got, &want) {
+                        (Ok(a), Ok(b)) => {
+                            assert_eq!(a.len(), b.len());
+                            for (x, y) in a.slots().iter().zip(b.slots()) {
+                                for (u, v) in x.q.iter().zip(&y.q) {
+                                    assert_eq!(u.to_bits(), v.to_bits(), "{:?} vs {:?}", x, y);
+                                }
+                                assert_eq!(x.violation.to_bits(), y.violation.to_bits());
+                                assert_eq!(x.within_limits, y.within_limits);
+                                assert_eq!(x.worst_joint, y.worst_joint);
+                            }
+                        }
+                        _ => assert_eq!(format!("{got:?}"), format!("{want:?}")),
+                    }
+                }
+            }
+        }
+        // (4-branch results do not occur here: see `simd_branch_stages_match_for_every_kept_pattern`)
+        assert!(kept[8] > 10_000, "{kept:?}");
+    }
+
+    /// The SIMD branch stages write exactly what the portable one writes for every pattern of kept branches (the
+    /// 4-branch ones do not occur in practice: the two knee signs are regular together), from random atan2
+    /// results, on the built-in leg.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn simd_branch_stages_match_for_every_kept_pattern() {
+        #[target_feature(enable = "avx512f,avx2,fma")]
+        fn f8(ik: &LegIk, ang: &[f64; 8], keep: u8) -> LegSolutions {
+            ik.finish_f8(ang, keep)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        fn f4(ik: &LegIk, ang: &[f64; 8], keep: u8) -> LegSolutions {
+            ik.finish_f4(ang, keep)
+        }
+        let model = RobotModel::builtin().unwrap();
+        let ik = LegIk::new(model.chain(ChainId::LLeg)).unwrap();
+        if !ik.avx2_fma {
             return;
         }
-        fast.avx2_fma = true;
-        let mut portable = fast.clone();
-        portable.avx2_fma = false;
-        let mut rng = ChaCha8Rng::seed_from_u64(12);
-        for _ in 0..20_000 {
-            let q: Vec<f64> = chain
-                .joints()
-                .iter()
-                .map(|j| rng.random_range(j.lower..=j.upper))
-                .collect();
-            let t = chain.chest_from_tip(&q).unwrap();
-            let a = fast.solve(&t).unwrap();
-            let b = portable.solve(&t).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let same = |a: &LegSolutions, b: &LegSolutions| {
             assert_eq!(a.len(), b.len());
-            for (x, y) in a.branches().iter().zip(b.branches()) {
-                for (u, v) in x.q.iter().zip(&y.q) {
-                    let d = crate::ik_solutions::wrap(u - v).abs();
-                    assert!(d < 1e-11, "{:?} vs {:?}", x.q, y.q);
+            for (x, y) in a.slots().iter().zip(b.slots()) {
+                let bits = |v: &IkBranch6| (v.q.map(f64::to_bits), v.violation.to_bits());
+                assert_eq!(bits(x), bits(y), "{x:?} vs {y:?}");
+                assert_eq!(
+                    (x.within_limits, x.worst_joint),
+                    (y.within_limits, y.worst_joint)
+                );
+            }
+        };
+        for _ in 0..20_000 {
+            let ang: [f64; 8] = std::array::from_fn(|_| {
+                rng.random_range(-std::f64::consts::PI..=std::f64::consts::PI)
+            });
+            for keep in [0xff, 0b1100_0011, 0b0011_1100] {
+                let want = ik.finish_portable_ang(&ang, keep);
+                // SAFETY: `avx2_fma` is true only if the CPU supports AVX2 and FMA.
+                same(&unsafe { f4(&ik, &ang, keep) }, &want);
+                if ik.avx512 {
+                    // SAFETY: `avx512` is true only if the CPU supports AVX-512F.
+                    same(&unsafe { f8(&ik, &ang, keep) }, &want);
                 }
             }
         }
     }
+
+    type IkBranch6 = crate::ik_solutions::IkBranch<6>;
 
     /// A joint range reaching past pi (hip yaw in [-0.5, 4]) takes the 2 pi shift into range: the solver finds
     /// the shifted angle, within limits, and matches the per-branch reference conversion.
