@@ -15,7 +15,9 @@
 //! not depend on their scale are left unnormalised.
 //!
 //! The closed form is written once, generic over [`Real`] ([`LegIk::front`]): the per-target solver runs it
-//! on `f64`, the batch kernel (`leg_batch`) on blocks of 4 targets, one per SIMD lane, bit for bit alike.
+//! on `f64` up to its 8 atan2 ([`LegIk::front_args`]), which it then evaluates as one SIMD vector (the 8
+//! branches x 6 joints of its branch stage being 6 vectors of 8), the batch kernel (`leg_batch`) on blocks of
+//! 4 to 16 targets, one per SIMD lane, bit for bit alike.
 
 use nalgebra::IsometryMatrix3;
 
