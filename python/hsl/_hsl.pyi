@@ -250,9 +250,10 @@ class Kinematics:
         threads: Optional[int] = None,
         q_out: Optional[_F64] = None,
         status_out: Optional[_U8] = None,
+        precision: str = "f64",
     ) -> Tuple[_F64, _U8]:
         """Leg IK: targets (N, 16) [m], q_ref (1, 6) or (N, 6) [rad] -> (q (N, 6) [rad], status (N,)),
-        written into ``q_out`` / ``status_out`` when given."""
+        written into ``q_out`` / ``status_out`` when given; ``precision`` "f64" or "f32" (the kernel's arithmetic)."""
     def leg_ik_all(self, side: str, targets: _F64) -> Tuple[_F64, _Bool, _U8, _U8]:
         """Every leg branch: -> (q (N, 8, 6) [rad], within_limits (N, 8), count (N,), status (N,))."""
     def arm_ik(self, side: str, targets: _F64, q_ref: _F64, raise_errors: bool = False) -> Tuple[_F64, _U8]:

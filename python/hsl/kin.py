@@ -245,6 +245,7 @@ def leg_ik(
     threads: Optional[int] = None,
     model: Optional[Kinematics] = None,
     out: Optional[Tuple[np.ndarray, np.ndarray]] = None,
+    precision: str = "f64",
 ) -> IkResult:
     """Inverse kinematics of a leg: the 6 joint angles [rad] that put the sole at ``chest_from_sole``.
 
@@ -255,16 +256,20 @@ def leg_ik(
     row's exception). ``threads``: OS threads for the batch (default: all cores; batches under 4096 rows use one).
     ``out``: ``(q, status)`` arrays to write the result into instead of new ones, ``(N, 6)`` float64 and
     ``(N,)`` uint8, C-contiguous (a batch solved again and again then allocates nothing but ``ok``).
+    ``precision``: ``"f64"`` (default), or ``"f32"`` for the single-precision kernel, about twice as fast on
+    AVX-512 CPUs: the pose each row reaches stays within 1e-5 m and 1e-5 rad of its target (measured 1.2e-7 m,
+    7.7e-7 rad), the angles differ from f64 by a median 2.5e-7 rad but by up to ~2e-3 rad near singular
+    configurations (straight knee), and its reach tolerance is 1e-6 m.
     """
     rows, single = _rows(chest_from_sole, (4, 4), "chest_from_sole")
     refs = _refs(near, 6, rows.shape[0])
     m = model or default_model()
     if out is None:
-        q, status = m.leg_ik(_side(side), rows, refs, _on_error(on_error), threads)
+        q, status = m.leg_ik(_side(side), rows, refs, _on_error(on_error), threads, precision=precision)
     else:
         if single:
             raise ValueError("out: only for a batch of (N, 4, 4) targets")
-        q, status = m.leg_ik(_side(side), rows, refs, _on_error(on_error), threads, out[0], out[1])
+        q, status = m.leg_ik(_side(side), rows, refs, _on_error(on_error), threads, out[0], out[1], precision)
     return _result(q, status, single)
 
 

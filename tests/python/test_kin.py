@@ -158,6 +158,34 @@ def test_leg_ik_writes_into_given_arrays(rng):
         kin.leg_ik(pose[0], out=(q_out[:1], st_out[:1]))
 
 
+def test_leg_ik_in_f32_reaches_the_targets(rng):
+    q = random_q(rng, "r_leg", 20000)
+    pose = kin.leg_fk(q)
+    r64 = kin.leg_ik(pose, near=q)
+    r32 = kin.leg_ik(pose, near=q, precision="f32")
+    assert r32.q.dtype == np.float64 and r32.q.shape == (len(q), 6)
+    # nearly every row solves in both; each f32 row reaches its target within 1e-5 m and 1e-5 rad
+    assert r32.ok.mean() > 0.999 and r64.ok.all()
+    reached = kin.leg_fk(r32.q[r32.ok])
+    want = pose[r32.ok]
+    assert np.abs(reached[:, :3, 3] - want[:, :3, 3]).max() < 1e-5
+    assert np.abs(reached[:, :3, :3] - want[:, :3, :3]).max() < 1e-5
+    # most angles agree with f64 closely (they may not near singular configurations)
+    both = r32.ok & r64.ok
+    assert np.median(np.abs(r32.q[both] - r64.q[both]).max(axis=1)) < 1e-6
+    # per-row references, threads and out= take the same path
+    q_out = np.zeros((len(q), 6))
+    st_out = np.zeros(len(q), dtype=np.uint8)
+    r = kin.leg_ik(pose, near=q, threads=1, out=(q_out, st_out), precision="f32")
+    np.testing.assert_array_equal(r.q, r32.q)
+    # a bad input is still typed, and a bad precision names itself
+    bad = pose[:3].copy()
+    bad[1, 0, 3] = np.nan
+    assert list(kin.leg_ik(bad, precision="f32").status[:2]) == [kin.IkStatus.OK, kin.IkStatus.NON_FINITE]
+    with pytest.raises(ValueError, match="precision"):
+        kin.leg_ik(pose[:2], precision="f16")
+
+
 def test_failures_are_reported_per_row():
     good = kin.leg_fk(np.array([0.0, 0.0, -0.4, 0.8, 0.4, 0.0]))
     far = good.copy()

@@ -278,8 +278,9 @@ impl PyKinematics {
     /// (N, 6) [rad] -> (q (N, 6) [rad], status (N,) uint8). With `raise_errors`, raises the typed error of the
     /// first failed row instead. `threads` splits the batch over OS threads (one below 4096 rows). `q_out` (N, 6)
     /// float64 and `status_out` (N,) uint8, C-contiguous, receive the results in place (and are returned)
-    /// instead of new arrays.
-    #[pyo3(signature = (side, targets, q_ref, raise_errors=false, threads=None, q_out=None, status_out=None))]
+    /// instead of new arrays. `precision` "f64" (default) or "f32": the arithmetic of the batch kernel (see
+    /// `LegIk::solve_batch_flat_f32` for the f32 kernel's measured accuracy).
+    #[pyo3(signature = (side, targets, q_ref, raise_errors=false, threads=None, q_out=None, status_out=None, precision="f64"))]
     #[allow(clippy::too_many_arguments)]
     fn leg_ik<'py>(
         &self,
@@ -291,7 +292,17 @@ impl PyKinematics {
         threads: Option<usize>,
         q_out: Option<Bound<'py, PyArray2<f64>>>,
         status_out: Option<Bound<'py, PyArray1<u8>>>,
+        precision: &str,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let f32 = match precision {
+            "f64" => false,
+            "f32" => true,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "precision: expected \"f64\" or \"f32\", got {other:?}"
+                )));
+            }
+        };
         let s = self::side(side)?;
         let t = flat(&targets, 16, "targets")?;
         let n = t.len() / 16;
@@ -304,11 +315,17 @@ impl PyKinematics {
         // solves into the buffers; returns the first failed row when the call raises on errors
         let solve = |out: &mut [f64], status: &mut [u8]| -> PyResult<Option<usize>> {
             py.detach(|| -> Result<(), KinError> {
-                if qr.len() == 6 {
-                    let r: &[f64; 6] = qr.try_into().expect("6 angles");
-                    leg.solve_batch_flat_par(t, r, out, status, threads)
-                } else {
-                    leg.solve_batch_flat_refs_par(t, qr, out, status, threads)
+                match (qr.len() == 6, f32) {
+                    (true, false) => {
+                        let r: &[f64; 6] = qr.try_into().expect("6 angles");
+                        leg.solve_batch_flat_par(t, r, out, status, threads)
+                    }
+                    (true, true) => {
+                        let r: &[f64; 6] = qr.try_into().expect("6 angles");
+                        leg.solve_batch_flat_f32_par(t, r, out, status, threads)
+                    }
+                    (false, false) => leg.solve_batch_flat_refs_par(t, qr, out, status, threads),
+                    (false, true) => leg.solve_batch_flat_refs_f32_par(t, qr, out, status, threads),
                 }
             })
             .map_err(|e| errors::kin_err(py, &e, None))?;
