@@ -429,9 +429,7 @@ impl LegIk {
         out: &mut [f64],
         status: &mut [u8],
     ) -> Result<(), KinError> {
-        check_flat(targets.len(), out.len(), status.len())?;
-        self.dispatch_blocks(targets, Refs::One(q_ref), out, status, Arith::F64);
-        Ok(())
+        self.flat(targets, Refs::One(q_ref), out, status, Arith::F64, 1)
     }
 
     /// Batched as [`LegIk::solve_batch_flat`], with a reference configuration per row: `q_refs` is (N, 6).
@@ -442,9 +440,7 @@ impl LegIk {
         out: &mut [f64],
         status: &mut [u8],
     ) -> Result<(), KinError> {
-        check_flat_refs(targets.len(), q_refs.len(), out.len(), status.len())?;
-        self.dispatch_blocks(targets, Refs::PerRow(q_refs), out, status, Arith::F64);
-        Ok(())
+        self.flat(targets, Refs::PerRow(q_refs), out, status, Arith::F64, 1)
     }
 
     /// Batched as [`LegIk::solve_batch_flat`] (same layouts, f64 in and out), with the closed form computed in
@@ -467,9 +463,7 @@ impl LegIk {
         out: &mut [f64],
         status: &mut [u8],
     ) -> Result<(), KinError> {
-        check_flat(targets.len(), out.len(), status.len())?;
-        self.dispatch_blocks(targets, Refs::One(q_ref), out, status, Arith::F32);
-        Ok(())
+        self.flat(targets, Refs::One(q_ref), out, status, Arith::F32, 1)
     }
 
     /// [`LegIk::solve_batch_flat_f32`] with a reference configuration per row: `q_refs` is (N, 6).
@@ -480,8 +474,32 @@ impl LegIk {
         out: &mut [f64],
         status: &mut [u8],
     ) -> Result<(), KinError> {
-        check_flat_refs(targets.len(), q_refs.len(), out.len(), status.len())?;
-        self.dispatch_blocks(targets, Refs::PerRow(q_refs), out, status, Arith::F32);
+        self.flat(targets, Refs::PerRow(q_refs), out, status, Arith::F32, 1)
+    }
+
+    /// Every flat batch entry point: the buffer lengths checked (`KinError::BadLength` naming the buffer), then
+    /// the kernel in the arithmetic asked for, on one thread or (feature `parallel`) split over `threads`.
+    fn flat(
+        &self,
+        targets: &[f64],
+        refs: Refs<'_>,
+        out: &mut [f64],
+        status: &mut [u8],
+        arith: Arith,
+        threads: usize,
+    ) -> Result<(), KinError> {
+        match refs {
+            Refs::One(_) => check_flat(targets.len(), out.len(), status.len())?,
+            Refs::PerRow(q) => check_flat_refs(targets.len(), q.len(), out.len(), status.len())?,
+        }
+        #[cfg(feature = "parallel")]
+        if threads > 1 {
+            self.par_blocks(targets, refs, out, status, threads, arith);
+            return Ok(());
+        }
+        #[cfg(not(feature = "parallel"))]
+        let _ = threads;
+        self.dispatch_blocks(targets, refs, out, status, arith);
         Ok(())
     }
 
@@ -564,9 +582,7 @@ impl LegIk {
         status: &mut [u8],
         threads: usize,
     ) -> Result<(), KinError> {
-        check_flat(targets.len(), out.len(), status.len())?;
-        self.par_blocks(targets, Refs::One(q_ref), out, status, threads, Arith::F64);
-        Ok(())
+        self.flat(targets, Refs::One(q_ref), out, status, Arith::F64, threads)
     }
 
     /// [`LegIk::solve_batch_flat_refs`] split over `threads` OS threads (feature `parallel`).
@@ -579,16 +595,14 @@ impl LegIk {
         status: &mut [u8],
         threads: usize,
     ) -> Result<(), KinError> {
-        check_flat_refs(targets.len(), q_refs.len(), out.len(), status.len())?;
-        self.par_blocks(
+        self.flat(
             targets,
             Refs::PerRow(q_refs),
             out,
             status,
-            threads,
             Arith::F64,
-        );
-        Ok(())
+            threads,
+        )
     }
 
     /// [`LegIk::solve_batch_flat_f32`] split over `threads` OS threads (feature `parallel`).
@@ -601,9 +615,7 @@ impl LegIk {
         status: &mut [u8],
         threads: usize,
     ) -> Result<(), KinError> {
-        check_flat(targets.len(), out.len(), status.len())?;
-        self.par_blocks(targets, Refs::One(q_ref), out, status, threads, Arith::F32);
-        Ok(())
+        self.flat(targets, Refs::One(q_ref), out, status, Arith::F32, threads)
     }
 
     /// [`LegIk::solve_batch_flat_refs_f32`] split over `threads` OS threads (feature `parallel`).
@@ -616,16 +628,14 @@ impl LegIk {
         status: &mut [u8],
         threads: usize,
     ) -> Result<(), KinError> {
-        check_flat_refs(targets.len(), q_refs.len(), out.len(), status.len())?;
-        self.par_blocks(
+        self.flat(
             targets,
             Refs::PerRow(q_refs),
             out,
             status,
-            threads,
             Arith::F32,
-        );
-        Ok(())
+            threads,
+        )
     }
 
     /// The batch kernel over `threads` contiguous chunks of whole blocks, one scoped thread each.
