@@ -1,6 +1,5 @@
 """Kinematics through Python agree with the Rust invariants of hsl-kin (crates/hsl-kin/tests/round_trip.rs)."""
 
-import sys
 import threading
 
 import numpy as np
@@ -8,7 +7,7 @@ import pytest
 
 import hsl
 from hsl import kin
-from conftest import random_q, wrap
+from conftest import random_q, stamps_inside_call, wrap
 
 N = 20_000
 
@@ -308,27 +307,6 @@ def test_batched_ik_releases_the_gil(rng):
     kin.leg_ik(probe, threads=1)
     n = int(np.clip(100_000 * 0.25 / (time.perf_counter() - t0), 100_000, 3_000_000))
     pose = np.concatenate([probe] * (n // 100_000))
-    stamps = []
-    done = threading.Event()
-
-    def spin():
-        k = 0
-        while not done.is_set():
-            k += 1
-            if k % 100 == 0:
-                stamps.append(time.perf_counter())
-
-    t = threading.Thread(target=spin)
-    t.start()
-    while not stamps:
-        time.sleep(0.001)
-    t0 = time.perf_counter()
-    kin.leg_ik(pose, threads=1)
-    t1 = time.perf_counter()
-    done.set()
-    t.join()
-    # Had the call held the GIL, the other thread could have run only outside it, or within a few switch
-    # intervals of its ends (the interpreter hands the GIL over at the call and return boundaries).
-    m = 4 * sys.getswitchinterval() + 0.002
-    inside = [s for s in stamps if t0 + m < s < t1 - m]
-    assert len(inside) > 5, (len(inside), t1 - t0)
+    inside, duration = stamps_inside_call(lambda: kin.leg_ik(pose, threads=1))
+    # Had the call held the GIL, the other thread could have run only outside it.
+    assert len(inside) > 5, (len(inside), duration)

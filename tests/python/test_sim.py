@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import hsl
-from conftest import ASSETS, ROOT
+from conftest import ASSETS, ROOT, stamps_inside_call
 
 MASS = 6.57269  # [kg] total mass of the built-in robot (tests/robot_model.rs)
 G = 9.80665  # [m/s^2]
@@ -134,34 +134,11 @@ def test_two_sims_in_two_threads_match_sequential():
 
 
 def test_step_releases_the_gil():
-    import time
-
     sim = hsl.Sim()
-    stamps = []
-    done = threading.Event()
-
-    def spin():
-        k = 0
-        while not done.is_set():
-            k += 1
-            if k % 200 == 0:
-                stamps.append(time.perf_counter())
-
-    t = threading.Thread(target=spin)
-    t.start()
-    while not stamps:  # the spinner is running
-        time.sleep(0.001)
-    t0 = time.perf_counter()
-    sim.step(int(round(2.0 / sim.dt)))  # one call, several hundred ms of Rust
-    t1 = time.perf_counter()
-    done.set()
-    t.join()
-    # Margins: a few switch intervals at the call's ends, where the GIL changes hands anyway.
-    m = 4 * sys.getswitchinterval() + 0.002
-    assert t1 - t0 > 3 * m
-    inside = [s for s in stamps if t0 + m < s < t1 - m]
+    # one call, several hundred ms of Rust
+    inside, duration = stamps_inside_call(lambda: sim.step(int(round(2.0 / sim.dt))), every=200)
     # Had the call held the GIL, the other thread could not have run at all inside it.
-    assert len(inside) > 10, (len(inside), t1 - t0)
+    assert len(inside) > 10, (len(inside), duration)
 
 
 def test_recording_reads_back_with_mcap(tmp_path):
