@@ -334,6 +334,7 @@ pub fn parse_chains(text: &str, source_name: &str) -> Result<Vec<DhChain>, KinEr
 pub(crate) fn read_text(path: &Path) -> Result<String, KinError> {
     std::fs::read_to_string(path).map_err(|e| KinError::Io {
         path: path.to_path_buf(),
+        kind: e.kind(),
         message: e.to_string(),
     })
 }

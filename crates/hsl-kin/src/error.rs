@@ -13,6 +13,8 @@ pub enum KinError {
     Io {
         /// The file that was opened.
         path: PathBuf,
+        /// What went wrong (`NotFound`, `PermissionDenied`, ...), as the operating system reported it.
+        kind: std::io::ErrorKind,
         /// The operating system's message.
         message: String,
     },

@@ -445,7 +445,17 @@ fn parse_errors_are_typed() {
     ));
     assert!(matches!(
         RobotModel::from_files("/nonexistent/k.toml", "/nonexistent/l.toml"),
-        Err(KinError::Io { .. })
+        Err(KinError::Io { kind: std::io::ErrorKind::NotFound, ref path, .. })
+            if path.as_os_str() == "/nonexistent/k.toml"
+    ));
+    // the kind the operating system reported travels with the error (a directory is not a file)
+    let dir = std::env::temp_dir();
+    assert!(matches!(
+        RobotModel::from_files(&dir, &dir),
+        Err(KinError::Io {
+            kind: std::io::ErrorKind::IsADirectory,
+            ..
+        })
     ));
     // a chain the leg solver cannot invert is refused up front
     let skew = BUILTIN_KINEMATICS_TOML.replacen("alpha = 1.5707963267948966", "alpha = 1.4", 1);

@@ -196,11 +196,11 @@ fn os_err(py: Python<'_>, e: Exc, errno: i32, msg: String, path: &std::path::Pat
 pub fn kin_class(e: &hsl_kin::KinError) -> Exc {
     use hsl_kin::KinError as K;
     match e {
-        K::Io { path, .. } => {
-            if path.exists() {
-                Exc::KinIo
-            } else {
+        K::Io { kind, .. } => {
+            if *kind == std::io::ErrorKind::NotFound {
                 Exc::KinFileNotFound
+            } else {
+                Exc::KinIo
             }
         }
         K::Toml { .. } => Exc::KinToml,
@@ -224,8 +224,15 @@ pub fn kin_err(py: Python<'_>, e: &hsl_kin::KinError, context: Option<&str>) -> 
     };
     let exc = kin_class(e);
     match e {
-        hsl_kin::KinError::Io { path, .. } => {
-            let errno = if exc == Exc::KinFileNotFound { 2 } else { 5 };
+        hsl_kin::KinError::Io { path, kind, .. } => {
+            use std::io::ErrorKind as E;
+            // the POSIX errno of the common kinds (ENOENT, EACCES, EISDIR), EIO for the rest
+            let errno = match kind {
+                E::NotFound => 2,
+                E::PermissionDenied => 13,
+                E::IsADirectory => 21,
+                _ => 5,
+            };
             os_err(py, exc, errno, msg, path)
         }
         _ => err(py, exc, msg),
@@ -241,6 +248,7 @@ pub fn kin_samples() -> Vec<(&'static str, hsl_kin::KinError)> {
             "Io",
             K::Io {
                 path: "/nonexistent/kinematics.toml".into(),
+                kind: std::io::ErrorKind::NotFound,
                 message: "No such file or directory".into(),
             },
         ),
@@ -248,6 +256,7 @@ pub fn kin_samples() -> Vec<(&'static str, hsl_kin::KinError)> {
             "Io(exists)",
             K::Io {
                 path: "/".into(),
+                kind: std::io::ErrorKind::IsADirectory,
                 message: "Is a directory".into(),
             },
         ),
