@@ -333,7 +333,7 @@ impl Model {
                 Pose::IDENTITY
             }
         });
-        let options_copy = options.clone();
+        let friction = options_friction(&options, &config);
         Ok(Arc::new(Model {
             description,
             joint_params,
@@ -342,7 +342,7 @@ impl Model {
             initial_root_pose,
             imu,
             feet,
-            friction: options_friction(&options_copy, &config),
+            friction,
             config,
         }))
     }

@@ -11,13 +11,12 @@ fn builtin() -> Sim {
     Sim::new(Model::builtin(SimOptions::default()).unwrap(), 0).unwrap()
 }
 
-/// Support polygon check: the world CoP lies inside the convex hull of both sole rectangles.
+/// Support polygon check: the world CoP lies inside the convex hull of both sole rectangles (the 175 x 94 mm
+/// sole boxes of robot.urdf, corners in the sole frame).
 fn inside_support_polygon(sim: &Sim, cop: [f64; 2]) -> bool {
     let mut pts = Vec::new();
-    for (sole, foot) in [("r_sole", 0), ("l_sole", 1)] {
+    for sole in ["r_sole", "l_sole"] {
         let pose = sim.frame_pose(sole).unwrap();
-        let corners = &sim.model().feet[foot].points;
-        let _ = corners;
         for (x, y) in [
             (-0.0875, -0.047),
             (-0.0875, 0.047),

@@ -59,7 +59,9 @@ pub enum RecordError {
         /// The time [s].
         t: f64,
     },
-    /// A write after [`super::Recorder::finish`] failed or an earlier write failed.
+    /// A write reached a recorder whose file is already closed. [`super::Recorder::finish`] consumes the
+    /// recorder, so the Rust API cannot get here; the variant keeps the write path free of panics (Python:
+    /// `RecordFinishedError`).
     #[error("recording {path}: already finished")]
     Finished {
         /// The file.
