@@ -492,13 +492,36 @@ impl LegIk {
             Refs::One(_) => check_flat(targets.len(), out.len(), status.len())?,
             Refs::PerRow(q) => check_flat_refs(targets.len(), q.len(), out.len(), status.len())?,
         }
-        #[cfg(feature = "parallel")]
-        if threads > 1 {
-            self.par_blocks(targets, refs, out, status, threads, arith);
-            return Ok(());
-        }
         #[cfg(not(feature = "parallel"))]
         let _ = threads;
+        #[cfg(feature = "parallel")]
+        {
+            // `threads` contiguous chunks of whole blocks, one scoped thread each (one chunk: no thread)
+            let n = status.len();
+            let per = n
+                .div_ceil(threads.max(1))
+                .next_multiple_of(crate::leg_batch::W)
+                .max(crate::leg_batch::W);
+            if per < n {
+                std::thread::scope(|sc| {
+                    for (k, ((t, o), s)) in targets
+                        .chunks(16 * per)
+                        .zip(out.chunks_mut(6 * per))
+                        .zip(status.chunks_mut(per))
+                        .enumerate()
+                    {
+                        let r = match refs {
+                            Refs::One(q) => Refs::One(q),
+                            Refs::PerRow(q) => {
+                                Refs::PerRow(&q[6 * per * k..6 * (per * k + s.len())])
+                            }
+                        };
+                        sc.spawn(move || self.dispatch_blocks(t, r, o, s, arith));
+                    }
+                });
+                return Ok(());
+            }
+        }
         self.dispatch_blocks(targets, refs, out, status, arith);
         Ok(())
     }
@@ -636,41 +659,6 @@ impl LegIk {
             Arith::F32,
             threads,
         )
-    }
-
-    /// The batch kernel over `threads` contiguous chunks of whole blocks, one scoped thread each.
-    #[cfg(feature = "parallel")]
-    fn par_blocks(
-        &self,
-        targets: &[f64],
-        refs: Refs<'_>,
-        out: &mut [f64],
-        status: &mut [u8],
-        threads: usize,
-        arith: Arith,
-    ) {
-        let n = status.len();
-        let per = n
-            .div_ceil(threads.max(1))
-            .next_multiple_of(crate::leg_batch::W)
-            .max(crate::leg_batch::W);
-        if per >= n {
-            return self.dispatch_blocks(targets, refs, out, status, arith);
-        }
-        std::thread::scope(|sc| {
-            for (k, ((t, o), s)) in targets
-                .chunks(16 * per)
-                .zip(out.chunks_mut(6 * per))
-                .zip(status.chunks_mut(per))
-                .enumerate()
-            {
-                let r = match refs {
-                    Refs::One(q) => Refs::One(q),
-                    Refs::PerRow(q) => Refs::PerRow(&q[6 * per * k..6 * (per * k + s.len())]),
-                };
-                sc.spawn(move || self.dispatch_blocks(t, r, o, s, arith));
-            }
-        });
     }
 
     /// The solver proper, on a validated target, in the best build the CPU runs (see [`LegIk::solve_with`]).
