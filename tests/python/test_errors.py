@@ -1,5 +1,7 @@
 """Every kind of core error surfaces as its own Python exception class under hsl.HslError."""
 
+import errno
+
 import numpy as np
 import pytest
 
@@ -95,6 +97,16 @@ def test_missing_kinematics_file_is_file_not_found(tmp_path):
     assert isinstance(info.value, hsl.HslError)
     assert info.value.filename == str(missing)
     assert info.value.errno == 2
+
+
+def test_unreadable_kinematics_file_is_an_os_error_with_its_errno(tmp_path):
+    # a directory exists but is no file: KinIOError (an OSError), not FileNotFoundError, with EISDIR
+    with pytest.raises(hsl.KinIOError) as info:
+        hsl.Kinematics.from_files(tmp_path, tmp_path)
+    assert isinstance(info.value, OSError)
+    assert not isinstance(info.value, FileNotFoundError)
+    assert info.value.errno == errno.EISDIR
+    assert info.value.filename == str(tmp_path)
 
 
 def test_malformed_kinematics_file(tmp_path):

@@ -134,6 +134,33 @@ fn first_bad(status: &[u8]) -> Option<usize> {
     status.iter().position(|&s| s != IkStatus::Ok as u8)
 }
 
+/// The nearest-branch batch of a chain aimed at points (arm, head), for `N` joints: targets (M, 3) [m] and
+/// q_ref (1, N) or (M, N) [rad] through `batch` (the flat batch entry, run without the GIL) into (q (M, N),
+/// status (M,)); with `raise_errors`, the first failed row is solved again by `nearest` for its typed error.
+fn point_ik<'py, const N: usize>(
+    py: Python<'py>,
+    targets: &PyReadonlyArray2<'py, f64>,
+    q_ref: &PyReadonlyArray2<'py, f64>,
+    raise_errors: bool,
+    batch: impl Fn(&[f64], &[f64], &mut [f64], &mut [u8]) -> Result<(), KinError> + Sync,
+    nearest: impl Fn(&Point3<f64>, &[f64; N]) -> Result<[f64; N], KinError>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let t = flat(targets, 3, "targets")?;
+    let n = t.len() / 3;
+    let qr = refs::<N>(q_ref, n, "q_ref")?;
+    let mut out = vec![0.0; N * n];
+    let mut status = vec![0u8; n];
+    py.detach(|| batch(t, qr, &mut out, &mut status))
+        .map_err(|e| errors::kin_err(py, &e, None))?;
+    if raise_errors && let Some(i) = first_bad(&status) {
+        let p = Point3::new(t[3 * i], t[3 * i + 1], t[3 * i + 2]);
+        if let Err(e) = nearest(&p, &ref_row::<N>(qr, i)) {
+            return Err(errors::kin_err(py, &e, Some(&format!("row {i}"))));
+        }
+    }
+    Ok((array(py, out, &[n, N])?, u8_array(py, status)))
+}
+
 impl PyKinematics {
     /// The typed error of leg target `t` (a row that failed in a batch), with the scalar API.
     fn leg_row_error(&self, s: Side, t: &[f64; 16], q_ref: &[f64; 6]) -> Option<KinError> {
@@ -408,20 +435,14 @@ impl PyKinematics {
         raise_errors: bool,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let arm = self.model.arm(self::side(side)?);
-        let t = flat(&targets, 3, "targets")?;
-        let n = t.len() / 3;
-        let qr = refs::<3>(&q_ref, n, "q_ref")?;
-        let mut out = vec![0.0; 3 * n];
-        let mut status = vec![0u8; n];
-        py.detach(|| arm.solve_batch_flat_refs(t, qr, &mut out, &mut status))
-            .map_err(|e| errors::kin_err(py, &e, None))?;
-        if raise_errors && let Some(i) = first_bad(&status) {
-            let p = Point3::new(t[3 * i], t[3 * i + 1], t[3 * i + 2]);
-            if let Err(e) = arm.solve_nearest(&p, &ref_row::<3>(qr, i)) {
-                return Err(errors::kin_err(py, &e, Some(&format!("row {i}"))));
-            }
-        }
-        Ok((array(py, out, &[n, 3])?, u8_array(py, status)))
+        point_ik::<3>(
+            py,
+            &targets,
+            &q_ref,
+            raise_errors,
+            |t, qr, out, status| arm.solve_batch_flat_refs(t, qr, out, status),
+            |p, qr| arm.solve_nearest(p, qr),
+        )
     }
 
     /// Arm IK, every branch: hand positions (N, 3) [m] -> (q (N, 4, 3), within_limits (N, 4), count (N,),
@@ -448,20 +469,14 @@ impl PyKinematics {
         raise_errors: bool,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let head = self.model.head();
-        let t = flat(&targets, 3, "targets")?;
-        let n = t.len() / 3;
-        let qr = refs::<2>(&q_ref, n, "q_ref")?;
-        let mut out = vec![0.0; 2 * n];
-        let mut status = vec![0u8; n];
-        py.detach(|| head.look_at_batch_flat_refs(t, qr, &mut out, &mut status))
-            .map_err(|e| errors::kin_err(py, &e, None))?;
-        if raise_errors && let Some(i) = first_bad(&status) {
-            let p = Point3::new(t[3 * i], t[3 * i + 1], t[3 * i + 2]);
-            if let Err(e) = head.look_at_nearest(&p, &ref_row::<2>(qr, i)) {
-                return Err(errors::kin_err(py, &e, Some(&format!("row {i}"))));
-            }
-        }
-        Ok((array(py, out, &[n, 2])?, u8_array(py, status)))
+        point_ik::<2>(
+            py,
+            &targets,
+            &q_ref,
+            raise_errors,
+            |t, qr, out, status| head.look_at_batch_flat_refs(t, qr, out, status),
+            |p, qr| head.look_at_nearest(p, qr),
+        )
     }
 
     /// Head look-at IK, every branch: target points (N, 3) [m] -> (q (N, 2, 2), within_limits (N, 2),
