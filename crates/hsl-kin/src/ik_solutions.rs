@@ -617,15 +617,6 @@ mod branch_simd {
     use crate::real::avx512::{F8, M8};
     use std::arch::x86_64::*;
 
-    /// The first 6 lanes of `v`.
-    #[inline(always)]
-    fn first6<V: Copy>(v: V) -> [f64; 6] {
-        assert!(size_of::<V>() >= 48);
-        // SAFETY: `V` is a SIMD vector of at least 6 f64 (checked above); every bit pattern is an f64.
-        let a: [f64; 6] = unsafe { std::mem::transmute_copy(&v) };
-        a
-    }
-
     // SAFETY (every `unsafe` block below without its own comment): the intrinsics need AVX2 or AVX-512F, which
     // the CPU has whenever an F4 or F8 exists (see their documentation); they touch no memory except through the
     // given references.
@@ -674,11 +665,95 @@ mod branch_simd {
         }
     }
 
+    /// Whether an `IkBranch<6>` is one 64-byte row `[q0 .. q5, violation, (worst_joint, within_limits bytes)]` and
+    /// `LegSolutions` its 8 branches followed by the length (the layouts rustc gives them; checked at compile time,
+    /// the fills below fall back to writing field by field otherwise).
+    const ROW_LAYOUT: bool = size_of::<IkBranch<6>>() == 64
+        && std::mem::offset_of!(IkBranch<6>, q) == 0
+        && std::mem::offset_of!(IkBranch<6>, violation) == 48
+        && std::mem::offset_of!(IkBranch<6>, worst_joint) >= 56
+        && std::mem::offset_of!(IkBranch<6>, within_limits) >= 56
+        && std::mem::offset_of!(LegSolutions, branches) == 0;
+    /// The bit shifts of `worst_joint` and `within_limits` in the last 8 bytes of a row (when `ROW_LAYOUT`).
+    const WORST_SHIFT: u32 = if ROW_LAYOUT {
+        8 * (std::mem::offset_of!(IkBranch<6>, worst_joint) as u32 - 56)
+    } else {
+        0
+    };
+    const WITHIN_BIT: i64 = if ROW_LAYOUT {
+        1 << (8 * (std::mem::offset_of!(IkBranch<6>, within_limits) - 56))
+    } else {
+        0
+    };
+
     /// The kept branches (bits of `keep`, at least one) of the converted lanes, in branch order, every other slot
     /// the empty branch, as `BranchLanes::fill` writes them (AVX-512 lanes). Built as a value, so that it is
-    /// stored straight into its destination (no zeroing first, no copy).
+    /// stored straight into its destination (no zeroing first, no copy): each branch one 64-byte row.
     #[inline(always)]
     pub(crate) fn fill_f8(q: &[[F8; 1]; 6], viol: F8, worst: F8, keep: u8) -> LegSolutions {
+        if !ROW_LAYOUT {
+            return fill_f8_fields(q, viol, worst, keep);
+        }
+        unsafe {
+            let len = keep.count_ones() as usize;
+            // the last 8 bytes of each row: worst joint and within-limits flag (of the kept branches)
+            let within = _mm512_cmp_pd_mask::<_CMP_LE_OQ>(viol.0, _mm512_setzero_pd()) & keep;
+            let w = _mm512_cvtepu32_epi64(_mm512_cvttpd_epi32(worst.0));
+            let w = _mm512_slli_epi64::<WORST_SHIFT>(w);
+            let w = _mm512_mask_or_epi64(w, within, w, _mm512_set1_epi64(WITHIN_BIT));
+            let mut r = [
+                q[0][0].0,
+                q[1][0].0,
+                q[2][0].0,
+                q[3][0].0,
+                q[4][0].0,
+                q[5][0].0,
+                viol.0,
+                _mm512_castsi512_pd(w),
+            ];
+            if keep != 0xff {
+                // the kept branches to the front, zeros behind (the empty branch)
+                for v in &mut r {
+                    *v = _mm512_maskz_compress_pd(keep, *v);
+                }
+            }
+            // 8 x 8 transpose: row k = (r0[k], .., r7[k])
+            let t0 = _mm512_unpacklo_pd(r[0], r[1]); // rows 0 2 4 6 of r0, r1
+            let t1 = _mm512_unpackhi_pd(r[0], r[1]); // rows 1 3 5 7
+            let t2 = _mm512_unpacklo_pd(r[2], r[3]);
+            let t3 = _mm512_unpackhi_pd(r[2], r[3]);
+            let t4 = _mm512_unpacklo_pd(r[4], r[5]);
+            let t5 = _mm512_unpackhi_pd(r[4], r[5]);
+            let t6 = _mm512_unpacklo_pd(r[6], r[7]);
+            let t7 = _mm512_unpackhi_pd(r[6], r[7]);
+            // 128-bit blocks (0, 2) and (1, 3) of each pair: r0..r3 of rows (0, 4), (2, 6); r4..r7 likewise
+            let u04 = _mm512_shuffle_f64x2::<0b10_00_10_00>(t0, t2);
+            let u26 = _mm512_shuffle_f64x2::<0b11_01_11_01>(t0, t2);
+            let u15 = _mm512_shuffle_f64x2::<0b10_00_10_00>(t1, t3);
+            let u37 = _mm512_shuffle_f64x2::<0b11_01_11_01>(t1, t3);
+            let v04 = _mm512_shuffle_f64x2::<0b10_00_10_00>(t4, t6);
+            let v26 = _mm512_shuffle_f64x2::<0b11_01_11_01>(t4, t6);
+            let v15 = _mm512_shuffle_f64x2::<0b10_00_10_00>(t5, t7);
+            let v37 = _mm512_shuffle_f64x2::<0b11_01_11_01>(t5, t7);
+            let rows = [
+                _mm512_shuffle_f64x2::<0b10_00_10_00>(u04, v04),
+                _mm512_shuffle_f64x2::<0b10_00_10_00>(u15, v15),
+                _mm512_shuffle_f64x2::<0b10_00_10_00>(u26, v26),
+                _mm512_shuffle_f64x2::<0b10_00_10_00>(u37, v37),
+                _mm512_shuffle_f64x2::<0b11_01_11_01>(u04, v04),
+                _mm512_shuffle_f64x2::<0b11_01_11_01>(u15, v15),
+                _mm512_shuffle_f64x2::<0b11_01_11_01>(u26, v26),
+                _mm512_shuffle_f64x2::<0b11_01_11_01>(u37, v37),
+            ];
+            // SAFETY: `ROW_LAYOUT`: 8 rows of 64 bytes are the 8 branches, the flag byte is 0 or 1.
+            let branches: [IkBranch<6>; 8] = std::mem::transmute(rows);
+            IkSolutions { branches, len }
+        }
+    }
+
+    /// [`fill_f8`] writing field by field (for another layout of `IkBranch`).
+    #[inline(always)]
+    fn fill_f8_fields(q: &[[F8; 1]; 6], viol: F8, worst: F8, keep: u8) -> LegSolutions {
         unsafe {
             // the kept branches to the front, zeros behind (the empty branch's angles and violation)
             let c = |v: F8| _mm512_maskz_compress_pd(keep, v.0);
@@ -694,39 +769,21 @@ mod branch_simd {
             let len = keep.count_ones() as usize;
             let live = ((1u32 << len) - 1) as u8;
             let within = _mm512_cmp_pd_mask::<_CMP_LE_OQ>(v, _mm512_setzero_pd()) & live;
-            let w8 = _mm512_cvtepi32_epi8(_mm512_castsi256_si512(_mm512_cvttpd_epi32(w)));
-            let w8 = _mm_cvtsi128_si64(w8) as u64;
             let mut va = [0.0; 8];
+            let mut wa = [0.0; 8];
             _mm512_storeu_pd(va.as_mut_ptr(), v);
-            // 6 x 8 -> 8 x 6 transpose: slot k = (r0[k], .., r5[k])
-            let t0 = _mm512_unpacklo_pd(r[0], r[1]); // slots 0 2 4 6 of joints 0, 1
-            let t1 = _mm512_unpackhi_pd(r[0], r[1]); // slots 1 3 5 7
-            let t2 = _mm512_unpacklo_pd(r[2], r[3]);
-            let t3 = _mm512_unpackhi_pd(r[2], r[3]);
-            let t4 = _mm512_unpacklo_pd(r[4], r[5]);
-            let t5 = _mm512_unpackhi_pd(r[4], r[5]);
-            // joints 0..4 of slots (0, 4), (2, 6) from t0, t2 and (1, 5), (3, 7) from t1, t3
-            let u04 = _mm512_shuffle_f64x2::<0b10_00_10_00>(t0, t2);
-            let u26 = _mm512_shuffle_f64x2::<0b11_01_11_01>(t0, t2);
-            let u15 = _mm512_shuffle_f64x2::<0b10_00_10_00>(t1, t3);
-            let u37 = _mm512_shuffle_f64x2::<0b11_01_11_01>(t1, t3);
-            let rows = [
-                _mm512_shuffle_f64x2::<0b00_00_10_00>(u04, t4),
-                _mm512_shuffle_f64x2::<0b00_00_10_00>(u15, t5),
-                _mm512_shuffle_f64x2::<0b01_01_10_00>(u26, t4),
-                _mm512_shuffle_f64x2::<0b01_01_10_00>(u37, t5),
-                _mm512_shuffle_f64x2::<0b10_10_11_01>(u04, t4),
-                _mm512_shuffle_f64x2::<0b10_10_11_01>(u15, t5),
-                _mm512_shuffle_f64x2::<0b11_11_11_01>(u26, t4),
-                _mm512_shuffle_f64x2::<0b11_11_11_01>(u37, t5),
-            ];
+            _mm512_storeu_pd(wa.as_mut_ptr(), w);
+            let mut qa = [[0.0; 8]; 6];
+            for j in 0..6 {
+                _mm512_storeu_pd(qa[j].as_mut_ptr(), r[j]);
+            }
             let mut branches = [IkBranch::EMPTY; 8];
-            for (k, row) in rows.into_iter().enumerate() {
-                branches[k] = IkBranch {
-                    q: first6(row),
+            for (k, b) in branches.iter_mut().enumerate() {
+                *b = IkBranch {
+                    q: std::array::from_fn(|j| qa[j][k]),
                     within_limits: (within >> k) & 1 != 0,
                     violation: va[k],
-                    worst_joint: (w8 >> (8 * k)) as u8,
+                    worst_joint: wa[k] as u8,
                 };
             }
             IkSolutions { branches, len }
@@ -741,64 +798,57 @@ mod branch_simd {
         worst: [F4; 2],
         keep: u8,
     ) -> LegSolutions {
+        if !ROW_LAYOUT || keep != 0xff {
+            // (never taken in practice: the two knee signs are regular together)
+            return fill_f4_fields(q, viol, worst, keep);
+        }
         unsafe {
-            // the kept branches to the front: all 8, branches 0, 1, 6, 7 or branches 2..6
             let z = _mm256_setzero_pd();
-            let pack = |v: [F4; 2]| -> [__m256d; 2] {
-                match keep {
-                    0xff => [v[0].0, v[1].0],
-                    0b1100_0011 => [_mm256_blend_pd::<0b1100>(v[0].0, v[1].0), z],
-                    _ => [_mm256_permute2f128_pd::<0x21>(v[0].0, v[1].0), z],
-                }
-            };
-            let r = [
-                pack(q[0]),
-                pack(q[1]),
-                pack(q[2]),
-                pack(q[3]),
-                pack(q[4]),
-                pack(q[5]),
-            ];
-            let (v, w) = (pack(viol), pack(worst));
-            let len = keep.count_ones() as usize;
-            let live = ((1u32 << len) - 1) as u8;
-            let mut branches = [IkBranch::EMPTY; 8];
+            let mut rows = [[z; 2]; 8];
             for h in 0..2 {
-                let within = (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(v[h], z)) as u8)
-                    & (live >> (4 * h));
-                let (mut va, mut wa) = ([0.0; 4], [0.0; 4]);
-                _mm256_storeu_pd(va.as_mut_ptr(), v[h]);
-                _mm256_storeu_pd(wa.as_mut_ptr(), w[h]);
-                let rows = transpose(r[0][h], r[1][h], r[2][h], r[3][h]);
-                let lo = _mm256_unpacklo_pd(r[4][h], r[5][h]); // joints 4, 5 of slots 0, 2
-                let hi = _mm256_unpackhi_pd(r[4][h], r[5][h]); // slots 1, 3
-                let tail = [
-                    _mm256_castpd256_pd128(lo),
-                    _mm256_castpd256_pd128(hi),
-                    _mm256_extractf128_pd::<1>(lo),
-                    _mm256_extractf128_pd::<1>(hi),
-                ];
+                // the last 8 bytes of each row: worst joint and within-limits flag
+                let within = _mm256_cmp_pd::<_CMP_LE_OQ>(viol[h].0, z);
+                let w = _mm256_cvtepu32_epi64(_mm256_cvttpd_epi32(worst[h].0));
+                let w = _mm256_slli_epi64::<{ WORST_SHIFT as i32 }>(w);
+                let flag =
+                    _mm256_and_si256(_mm256_castpd_si256(within), _mm256_set1_epi64x(WITHIN_BIT));
+                let w = _mm256_castsi256_pd(_mm256_or_si256(w, flag));
+                let a = transpose(q[0][h].0, q[1][h].0, q[2][h].0, q[3][h].0);
+                let b = transpose(q[4][h].0, q[5][h].0, viol[h].0, w);
                 for k in 0..4 {
-                    let mut q6 = [0.0; 6];
-                    q6[..4].copy_from_slice(&rows[k].to_array());
-                    q6[4..].copy_from_slice(&first2(tail[k]));
-                    branches[4 * h + k] = IkBranch {
-                        q: q6,
-                        within_limits: (within >> k) & 1 != 0,
-                        violation: va[k],
-                        worst_joint: wa[k] as u8,
-                    };
+                    rows[4 * h + k] = [a[k].0, b[k].0];
                 }
             }
-            IkSolutions { branches, len }
+            // SAFETY: `ROW_LAYOUT`: 8 rows of 64 bytes are the 8 branches, the flag byte is 0 or 1.
+            let branches: [IkBranch<6>; 8] = std::mem::transmute(rows);
+            IkSolutions { branches, len: 8 }
         }
     }
 
-    /// The 2 lanes of `v`.
+    /// [`fill_f4`] writing field by field (for another layout of `IkBranch`).
     #[inline(always)]
-    fn first2(v: __m128d) -> [f64; 2] {
-        // SAFETY: 2 f64 lanes; every bit pattern is an f64.
-        unsafe { std::mem::transmute(v) }
+    fn fill_f4_fields(q: &[[F4; 2]; 6], viol: [F4; 2], worst: [F4; 2], keep: u8) -> LegSolutions {
+        let mut qa = [[0.0; 8]; 6];
+        let (mut va, mut wa) = ([0.0; 8], [0.0; 8]);
+        for h in 0..2 {
+            for j in 0..6 {
+                q[j][h].store(&mut qa[j][4 * h..]);
+            }
+            viol[h].store(&mut va[4 * h..]);
+            worst[h].store(&mut wa[4 * h..]);
+        }
+        let mut out = IkSolutions::<6, 8>::default();
+        for k in 0..8 {
+            if (keep >> k) & 1 != 0 {
+                out.push(IkBranch {
+                    q: std::array::from_fn(|j| qa[j][k]),
+                    within_limits: va[k] <= 0.0,
+                    violation: va[k],
+                    worst_joint: wa[k] as u8,
+                });
+            }
+        }
+        out
     }
 }
 #[cfg(target_arch = "x86_64")]
