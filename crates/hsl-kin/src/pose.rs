@@ -64,22 +64,60 @@ impl RawPose {
     /// From a nalgebra isometry (rotation matrix form); checks finiteness and orthonormality.
     #[inline(always)]
     pub fn from_iso(t: &IsometryMatrix3<f64>) -> Result<RawPose, InputError> {
-        let m = t.rotation.matrix();
-        let v = t.translation.vector;
-        let pose = RawPose {
-            r: [
-                [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-                [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-                [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
-            ],
-            p: [v.x, v.y, v.z],
-        };
-        if !(pose.r.iter().flatten().all(|x| x.is_finite()) && pose.p.iter().all(|x| x.is_finite()))
+        let pose = raw_of(t);
+        if pose.is_rigid_fast() {
+            return Ok(pose);
+        }
+        pose.checked()
+    }
+
+    /// [`RawPose::from_iso`]'s checks in order, with their verdict (for a pose that `is_rigid_fast` rejects).
+    #[cold]
+    #[inline(never)]
+    fn checked(self) -> Result<RawPose, InputError> {
+        if !(self.r.iter().flatten().all(|x| x.is_finite()) && self.p.iter().all(|x| x.is_finite()))
         {
             return Err(InputError::NonFinite);
         }
-        pose.check_rotation(0.0)?;
-        Ok(pose)
+        self.check_rotation(0.0)?;
+        Ok(self)
+    }
+
+    /// Whether the pose passes [`RawPose::from_iso`]'s checks, decided without branches on the common path: a
+    /// finite translation, and the rotation terms of `check_rotation` without a NaN (their sum is NaN exactly
+    /// when one is), their largest (by plain comparisons: the `f64::max` chain's value when there is no NaN)
+    /// within the tolerance and det > 0. That also implies a finite rotation: an infinite entry makes its
+    /// column's squared norm infinite, a NaN one its terms NaN. `false` when any check fails (or a term is
+    /// NaN, which `check_rotation` would skip).
+    #[inline(always)]
+    fn is_rigid_fast(&self) -> bool {
+        let (r, p) = (&self.r, &self.p);
+        let col = |j: usize| [r[0][j], r[1][j], r[2][j]];
+        let (a, b, c) = (col(0), col(1), col(2));
+        let dot = |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+        let t = [
+            (dot(a, a) - 1.0).abs(),
+            (dot(b, b) - 1.0).abs(),
+            (dot(c, c) - 1.0).abs(),
+            dot(a, b).abs(),
+            dot(a, c).abs(),
+            dot(b, c).abs(),
+        ];
+        let cross = [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ];
+        let det = dot(cross, c);
+        let larger = |x: f64, y: f64| if x > y { x } else { y };
+        let dev = larger(
+            larger(larger(t[0], t[1]), larger(t[2], t[3])),
+            larger(t[4], t[5]),
+        );
+        let terms = ((t[0] + t[1]) + (t[2] + t[3])) + (t[4] + t[5]);
+        // x * 0 is 0 for finite x, NaN for an infinite or NaN one
+        let p_finite = (p[0] * 0.0 + p[1] * 0.0) + p[2] * 0.0 == 0.0;
+        !terms.is_nan() & (dev <= ROTATION_TOLERANCE) & (det > 0.0) & p_finite
     }
 
     #[inline(always)]
