@@ -9,6 +9,7 @@
 
 use nalgebra::Point3;
 
+use crate::build::Build;
 use crate::dh_chain::DhChain;
 use crate::error::KinError;
 use crate::fast_math::atan2;
@@ -16,7 +17,7 @@ use crate::ik_solutions::{
     ArmSolutions, IkStatus, JointMap, RawFail, batch_row, branch_from_theta, flat_batch,
     pick_nearest,
 };
-use crate::leg_ik::{OVERFLOW, REACH_TOLERANCE, SINGULAR_TOLERANCE, check_batch, detect_avx2_fma};
+use crate::leg_ik::{OVERFLOW, REACH_TOLERANCE, SINGULAR_TOLERANCE, check_batch};
 use crate::pose::RawPose;
 use crate::structure::{STRUCTURE_TOLERANCE, check_half_pi, check_zero, inverse_raw};
 
@@ -32,8 +33,8 @@ pub struct ArmIk {
     s2: f64,
     s3: f64,
     maps: [JointMap; 3],
-    /// Whether the CPU has AVX2 and FMA (then the solver runs a build of the same code using them).
-    avx2_fma: bool,
+    /// Which build runs (AVX2: the same code compiled for AVX2 and FMA).
+    build: Build,
 }
 
 impl ArmIk {
@@ -78,7 +79,7 @@ impl ArmIk {
             s2,
             s3,
             maps: [0, 1, 2].map(|k| JointMap::of(&j[k])),
-            avx2_fma: detect_avx2_fma(),
+            build: Build::detect(),
         })
     }
 
@@ -150,8 +151,8 @@ impl ArmIk {
     #[inline]
     pub(crate) fn solve_raw(&self, chest_p_hand: &[f64; 3]) -> Result<ArmSolutions, RawFail> {
         #[cfg(target_arch = "x86_64")]
-        if self.avx2_fma {
-            // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
+        if self.build.avx2() {
+            // SAFETY: the build uses AVX2 only if the running CPU supports AVX2 and FMA (checked in `new`).
             return unsafe { self.solve_raw_avx2(chest_p_hand) };
         }
         self.solve_raw_impl(chest_p_hand)

@@ -590,10 +590,8 @@ mod sincos_lanes_tests {
     /// lane past a short input.
     #[test]
     fn sin_cos_lanes_match_libm() {
-        let (has2, has512) = (
-            crate::leg_ik::detect_avx2_fma(),
-            crate::leg_ik::detect_avx512(),
-        );
+        let build = crate::build::Build::detect();
+        let (has2, has512) = (build.avx2(), build.avx512());
         if !has2 {
             return;
         }

@@ -8,6 +8,7 @@
 
 use nalgebra::Point3;
 
+use crate::build::Build;
 use crate::dh_chain::DhChain;
 use crate::error::KinError;
 use crate::fast_math::atan2;
@@ -15,7 +16,7 @@ use crate::ik_solutions::{
     HeadSolutions, IkStatus, JointMap, RawFail, batch_row, branch_from_theta, flat_batch,
     pick_nearest,
 };
-use crate::leg_ik::{OVERFLOW, SINGULAR_TOLERANCE, check_batch, detect_avx2_fma};
+use crate::leg_ik::{OVERFLOW, SINGULAR_TOLERANCE, check_batch};
 use crate::pose::RawPose;
 use crate::structure::{STRUCTURE_TOLERANCE, check_half_pi, check_zero, inverse_raw};
 
@@ -30,8 +31,8 @@ pub struct HeadIk {
     h: f64,
     s2: f64,
     maps: [JointMap; 2],
-    /// Whether the CPU has AVX2 and FMA (then the solver runs a build of the same code using them).
-    avx2_fma: bool,
+    /// Which build runs (AVX2: the same code compiled for AVX2 and FMA).
+    build: Build,
 }
 
 impl HeadIk {
@@ -71,7 +72,7 @@ impl HeadIk {
             h: -t.y,
             s2,
             maps: [JointMap::of(&j[0]), JointMap::of(&j[1])],
-            avx2_fma: detect_avx2_fma(),
+            build: Build::detect(),
         })
     }
 
@@ -143,8 +144,8 @@ impl HeadIk {
     #[inline]
     pub(crate) fn solve_raw(&self, chest_p_target: &[f64; 3]) -> Result<HeadSolutions, RawFail> {
         #[cfg(target_arch = "x86_64")]
-        if self.avx2_fma {
-            // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
+        if self.build.avx2() {
+            // SAFETY: the build uses AVX2 only if the running CPU supports AVX2 and FMA (checked in `new`).
             return unsafe { self.solve_raw_avx2(chest_p_target) };
         }
         self.solve_raw_impl(chest_p_target)

@@ -21,6 +21,7 @@
 
 use nalgebra::IsometryMatrix3;
 
+use crate::build::Build;
 use crate::dh_chain::DhChain;
 use crate::error::KinError;
 use crate::ik_solutions::{
@@ -84,10 +85,9 @@ pub struct LegIk {
     pub(crate) maps: [JointMap; 6],
     /// The joint maps broadcast to the 8 branches x 6 joints of one solve.
     lanes: LaneMaps<48>,
-    /// Whether the CPU has AVX2 and FMA (then the solver runs a build of the same code using them).
-    avx2_fma: bool,
-    /// Whether the CPU also has AVX-512F (then the batch kernel runs 8 lanes per instruction).
-    avx512: bool,
+    /// Which build of the solver and the batch kernel runs (AVX-512: the 8 branches of a solve, or 8 rows of a
+    /// batch, per instruction; AVX2: 4).
+    build: Build,
 }
 
 impl LegIk {
@@ -153,8 +153,7 @@ impl LegIk {
             s6,
             maps,
             lanes: LaneMaps::new(&maps),
-            avx2_fma: detect_avx2_fma(),
-            avx512: detect_avx512(),
+            build: Build::detect(),
         })
     }
 
@@ -191,13 +190,13 @@ impl LegIk {
     ) -> Result<LegSolutions, E> {
         #[cfg(target_arch = "x86_64")]
         {
-            if self.avx2_fma && self.avx512 {
-                // SAFETY: `avx512` is true only if the running CPU supports AVX-512F (checked in `new`), and
-                // `avx2_fma` that it supports AVX2 and FMA.
+            if self.build.avx512() {
+                // SAFETY: the AVX-512 build is chosen only if the running CPU supports AVX-512F/VL, AVX2 and
+                // FMA (checked in `new`).
                 return unsafe { self.solve_avx512(t, err) };
             }
-            if self.avx2_fma {
-                // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
+            if self.build.avx2() {
+                // SAFETY: the AVX2 build is chosen only if the running CPU supports AVX2 and FMA (`new`).
                 return unsafe { self.solve_avx2(t, err) };
             }
         }
@@ -537,18 +536,18 @@ impl LegIk {
     ) {
         #[cfg(target_arch = "x86_64")]
         {
-            if self.avx2_fma && self.avx512 && arith == Arith::F32 {
-                // SAFETY: `avx512` is true only if the running CPU supports AVX-512F (checked in `new`), and
-                // `avx2_fma` that it supports AVX2 and FMA.
+            if self.build.avx512() && arith == Arith::F32 {
+                // SAFETY: the AVX-512 build is chosen only if the running CPU supports AVX-512F/VL, AVX2 and
+                // FMA (checked in `new`).
                 return unsafe { self.blocks_avx512_f32(targets, refs, out, status) };
             }
-            if self.avx2_fma && self.avx512 {
-                // SAFETY: `avx512` is true only if the running CPU supports AVX-512F (checked in `new`), and
-                // `avx2_fma` that it supports AVX2 and FMA.
+            if self.build.avx512() {
+                // SAFETY: the AVX-512 build is chosen only if the running CPU supports AVX-512F/VL, AVX2 and
+                // FMA (checked in `new`).
                 return unsafe { self.blocks_avx512(targets, refs, out, status) };
             }
-            if self.avx2_fma {
-                // SAFETY: `avx2_fma` is true only if the running CPU supports AVX2 and FMA (checked in `new`).
+            if self.build.avx2() {
+                // SAFETY: the AVX2 build is chosen only if the running CPU supports AVX2 and FMA (`new`).
                 return unsafe { self.blocks_avx2(targets, refs, out, status) };
             }
         }
@@ -923,21 +922,6 @@ fn branch_theta<T: BranchVec, const K: usize>(ang: &[f64; 8]) -> [[T; K]; 6] {
     th
 }
 
-/// Whether the running CPU supports AVX2 and FMA (and `HSL_KIN_PORTABLE` is not set, which forces the portable
-/// build, e.g. to test it).
-pub(crate) fn detect_avx2_fma() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::env::var_os("HSL_KIN_PORTABLE").is_none()
-            && std::is_x86_feature_detected!("avx2")
-            && std::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 /// A finite target so large that the arithmetic overflows: unreachable by more than any f64.
 pub(crate) const OVERFLOW: RawFail = RawFail::Unreachable {
     which: "target position overflows f64 arithmetic",
@@ -973,21 +957,6 @@ fn check_flat_refs(targets: usize, q_refs: usize, out: usize, n: usize) -> Resul
         });
     }
     Ok(())
-}
-
-/// Whether the running CPU supports AVX-512F besides AVX2 and FMA (and neither `HSL_KIN_PORTABLE` nor
-/// `HSL_KIN_NO_AVX512` is set; the latter selects the AVX2 build, e.g. to compare the two).
-pub(crate) fn detect_avx512() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        detect_avx2_fma()
-            && std::env::var_os("HSL_KIN_NO_AVX512").is_none()
-            && std::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
 }
 
 pub(crate) fn check_batch(n: usize, out: usize, status: usize) -> Result<(), KinError> {
@@ -1034,10 +1003,9 @@ mod tests {
         for chain in [model.chain(ChainId::RLeg), &wide[0]] {
             let fast = LegIk::new(chain).unwrap();
             let mut avx2 = fast.clone();
-            avx2.avx512 = false;
+            avx2.build = avx2.build.min(Build::Avx2);
             let mut portable = fast.clone();
-            portable.avx2_fma = false;
-            portable.avx512 = false;
+            portable.build = Build::Portable;
             let ref_builds = [&fast, &avx2];
             for k in 0..20_000 {
                 let q: Vec<f64> = chain
@@ -1095,7 +1063,7 @@ mod tests {
         }
         let model = RobotModel::builtin().unwrap();
         let ik = LegIk::new(model.chain(ChainId::LLeg)).unwrap();
-        if !ik.avx2_fma {
+        if !ik.build.avx2() {
             return;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -1116,10 +1084,10 @@ mod tests {
             });
             for keep in [0xff, 0b1100_0011, 0b0011_1100] {
                 let want = ik.finish_portable_ang(&ang, keep);
-                // SAFETY: `avx2_fma` is true only if the CPU supports AVX2 and FMA.
+                // SAFETY: the build is AVX2 or AVX-512 only if the CPU supports AVX2 and FMA.
                 same(&unsafe { f4(&ik, &ang, keep) }, &want);
-                if ik.avx512 {
-                    // SAFETY: `avx512` is true only if the CPU supports AVX-512F.
+                if ik.build.avx512() {
+                    // SAFETY: the AVX-512 build only if the CPU supports AVX-512F.
                     same(&unsafe { f8(&ik, &ang, keep) }, &want);
                 }
             }
@@ -1202,10 +1170,9 @@ mod tests {
         let chain = model.chain(ChainId::LLeg);
         let fast = LegIk::new(chain).unwrap();
         let mut avx2 = fast.clone();
-        avx2.avx512 = false;
+        avx2.build = avx2.build.min(Build::Avx2);
         let mut portable = fast.clone();
-        portable.avx2_fma = false;
-        portable.avx512 = false;
+        portable.build = Build::Portable;
         let mut rng = ChaCha8Rng::seed_from_u64(99);
         let n = 100_003;
         let mut flat = Vec::with_capacity(16 * n);
@@ -1301,7 +1268,7 @@ mod tests {
         for (id, seed) in [(ChainId::RLeg, 5), (ChainId::LLeg, 6)] {
             let chain = model.chain(id);
             let ik = LegIk::new(chain).unwrap();
-            if !ik.avx512 {
+            if !ik.build.avx512() {
                 eprintln!(
                     "no AVX-512F: the f32 entry points run the f64 kernel, checked against the same bounds"
                 );

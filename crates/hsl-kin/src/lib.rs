@@ -15,9 +15,10 @@
 //!   buffers (the numpy layout), with per-row [`IkStatus`] codes; feature `parallel` adds a multi-threaded leg
 //!   batch on `std::thread::scope`.
 //! - Hot paths use a branch-free atan2 and sin/cos ([`fast_math`], within a few ulp of libm) over fixed-size
-//!   arrays that the compiler vectorises; on x86-64 CPUs with AVX2 and FMA (detected at run time) the leg, arm,
-//!   head and whole-robot FK kernels run an AVX2+FMA build of the same code (`HSL_KIN_PORTABLE=1` forces the
-//!   portable build).
+//!   arrays that the compiler vectorises; on x86-64 CPUs with AVX2 and FMA (detected at run time, once per
+//!   solver) the leg, arm, head and whole-robot FK kernels run an AVX2+FMA build of the same code, and with
+//!   AVX-512F/VL as well the leg solver, the leg batch and FK an AVX-512 one (`HSL_KIN_PORTABLE=1` forces the
+//!   portable build, `HSL_KIN_NO_AVX512=1` at most the AVX2 one).
 //! - Whole-robot FK runs a program precompiled at load time: right-angle D-H twists become signed column swaps,
 //!   each frame is four 4-lane columns (one AVX register each in the AVX2 build), and
 //!   [`RobotModel::forward_all_rowmajor`] writes the (F, 4, 4) buffer in place.
@@ -66,6 +67,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod arm_ik;
+mod build;
 mod dh_chain;
 mod error;
 pub mod fast_math;

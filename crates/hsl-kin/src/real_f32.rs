@@ -254,7 +254,7 @@ mod tests {
 
     #[test]
     fn f32_atan2_is_within_its_bound_over_every_quadrant_and_scale() {
-        if !crate::leg_ik::detect_avx512() {
+        if !crate::build::Build::detect().avx512() {
             eprintln!("SKIPPED: the f32 lanes need AVX-512F, which this CPU lacks");
             return;
         }

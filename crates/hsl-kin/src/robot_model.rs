@@ -6,6 +6,7 @@ use nalgebra::IsometryMatrix3;
 use serde::Deserialize;
 
 use crate::arm_ik::ArmIk;
+use crate::build::Build;
 use crate::dh_chain::{DhChain, FilePose, JointStep, parse_chains, read_text};
 use crate::error::KinError;
 use crate::fast_math::{SIN_COS_LANES_LIMIT, SinCosLanes, sin_cos_array, sin_cos_lanes};
@@ -135,7 +136,7 @@ pub struct RobotModel {
     /// and its tool, precompiled at load time.
     fk: Vec<FkChain>,
     /// Which build of the whole-robot FK runs (chosen at load time from the CPU's features).
-    fk_build: FkBuild,
+    fk_build: Build,
     legs: [LegIk; 2],
     arms: [ArmIk; 2],
     head: HeadIk,
@@ -291,7 +292,7 @@ impl RobotModel {
             theta_offset,
             theta_sign,
             fk,
-            fk_build: FkBuild::detect(),
+            fk_build: Build::detect(),
             legs,
             arms,
             head,
@@ -362,10 +363,10 @@ impl RobotModel {
         match self.fk_build {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Avx512` is chosen only if the CPU supports AVX-512F/VL, AVX2 and FMA (load time).
-            FkBuild::Avx512 => unsafe { self.forward_all_avx512(q, out) },
+            Build::Avx512 => unsafe { self.forward_all_avx512(q, out) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Avx2` is chosen only if the running CPU supports AVX2 and FMA (checked at load time).
-            FkBuild::Avx2 => unsafe { self.forward_all_avx2(q, out) },
+            Build::Avx2 => unsafe { self.forward_all_avx2(q, out) },
             _ => self.forward_all_impl::<[f64; 4], PortableAngles>(q, out),
         }
     }
@@ -593,10 +594,10 @@ impl RobotModel {
         match self.fk_build {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Avx512` is chosen only if the CPU supports AVX-512F/VL, AVX2 and FMA (load time).
-            FkBuild::Avx512 => unsafe { self.forward_all_rowmajor_avx512(q, out) },
+            Build::Avx512 => unsafe { self.forward_all_rowmajor_avx512(q, out) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Avx2` is chosen only if the running CPU supports AVX2 and FMA (checked at load time).
-            FkBuild::Avx2 => unsafe { self.forward_all_rowmajor_avx2(q, out) },
+            Build::Avx2 => unsafe { self.forward_all_rowmajor_avx2(q, out) },
             _ => self.forward_all_rowmajor_impl::<[f64; 4], PortableAngles>(q, out),
         }
     }
@@ -624,43 +625,6 @@ fn all_finite(q: &[f64; NUM_JOINTS]) -> bool {
 const ANGLES: usize = 24;
 /// Index of the first fixed frame in the FK output (after the chest, the 20 link frames and the 5 chain tips).
 const FIRST_FIXED: usize = 1 + NUM_JOINTS + 5;
-
-/// The builds of the whole-robot FK.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum FkBuild {
-    Portable,
-    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
-    Avx2,
-    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
-    Avx512,
-}
-
-impl FkBuild {
-    /// The fastest build the running CPU supports (see [`crate::leg_ik::detect_avx512`] for the environment
-    /// variables that force a slower one).
-    fn detect() -> FkBuild {
-        if detect_avx512_vl() {
-            FkBuild::Avx512
-        } else if crate::leg_ik::detect_avx2_fma() {
-            FkBuild::Avx2
-        } else {
-            FkBuild::Portable
-        }
-    }
-}
-
-/// [`crate::leg_ik::detect_avx512`] and AVX-512VL (the FK's AVX-512 build also stores 256-bit registers under
-/// masks).
-fn detect_avx512_vl() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        crate::leg_ik::detect_avx512() && std::is_x86_feature_detected!("avx512vl")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
 
 /// How a build of the FK computes the D-H angles' sines and cosines.
 trait FkAngles {
@@ -752,22 +716,16 @@ mod tests {
     #[test]
     fn fk_builds_and_layouts_agree() {
         let mut portable = RobotModel::builtin().unwrap();
-        portable.fk_build = FkBuild::Portable;
-        let mut builds = vec![];
-        if crate::leg_ik::detect_avx2_fma() {
-            let mut m = portable.clone();
-            m.fk_build = FkBuild::Avx2;
-            builds.push(m);
-        }
-        if detect_avx512_vl() {
-            let mut m = portable.clone();
-            m.fk_build = FkBuild::Avx512;
-            builds.push(m);
-        }
+        portable.fk_build = Build::Portable;
         // HSL_KIN_PORTABLE / HSL_KIN_NO_AVX512 leave fewer builds; the portable one is compared with itself then
-        if builds.is_empty() {
-            builds.push(portable.clone());
-        }
+        let builds: Vec<RobotModel> = Build::available()
+            .into_iter()
+            .map(|b| {
+                let mut m = portable.clone();
+                m.fk_build = b;
+                m
+            })
+            .collect();
         for fast in &builds {
             fk_build_agrees(fast, &portable);
         }
