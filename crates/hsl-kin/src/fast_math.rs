@@ -67,6 +67,24 @@ pub fn atan2_array<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
     out
 }
 
+/// The argument reduction the lane atan2s share: with mn, mx = min, max(|y|, |x|) (`swap` where |y| > |x|),
+/// atan(mn / mx) is atan(num / den), plus pi/4 where `big` (mn > `split` * mx): num / den = (mn - mx) / (mn + mx)
+/// there, mn / mx elsewhere. `den` is 1 instead of 0 for (0, 0), so the division gives 0.
+#[inline(always)]
+pub(crate) fn atan2_reduce<T: Real>(y: T, x: T, split: f64) -> (T::Mask, T::Mask, T, T) {
+    let c = T::splat;
+    let ax = x.abs();
+    let ay = y.abs();
+    let swap = ay.gt(ax);
+    let mn = T::select(swap, ax, ay);
+    let mx = T::select(swap, ay, ax);
+    let big = mn.gt(c(split) * mx);
+    let num = T::select(big, mn - mx, mn);
+    let den = T::select(big, mn + mx, mx);
+    let den = T::select(den.gt(c(0.0)), den, c(1.0));
+    (swap, big, num, den)
+}
+
 /// atan2(y, x) [rad] in [-pi, pi] with a single division, over scalars or lane blocks (the closed-form kernels'
 /// version). The same Cephes rational as [`atan2`], evaluated homogeneously in (num^2, den^2) so that the argument
 /// reduction and the rational share one division; within 6e-16 of libm. Valid for max(|y|, |x|) in
@@ -75,15 +93,7 @@ pub fn atan2_array<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
 #[inline(always)]
 pub(crate) fn atan2_1div<T: Real>(y: T, x: T) -> T {
     let c = T::splat;
-    let ax = x.abs();
-    let ay = y.abs();
-    let swap = ay.gt(ax);
-    let mn = T::select(swap, ax, ay);
-    let mx = T::select(swap, ay, ax);
-    let big = mn.gt(c(0.66) * mx);
-    let num = T::select(big, mn - mx, mn);
-    let den = T::select(big, mn + mx, mx);
-    let den = T::select(den.gt(c(0.0)), den, c(1.0));
+    let (swap, big, num, den) = atan2_reduce(y, x, 0.66);
     // atan(t), t = num / den: t + t z P(z) / Q(z) with z = t^2, times den^10 / den^10
     let n2 = num * num;
     let d2 = den * den;

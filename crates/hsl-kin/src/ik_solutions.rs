@@ -754,40 +754,14 @@ mod branch_simd {
     /// [`fill_f8`] writing field by field (for another layout of `IkBranch`).
     #[inline(always)]
     fn fill_f8_fields(q: &[[F8; 1]; 6], viol: F8, worst: F8, keep: u8) -> LegSolutions {
-        unsafe {
-            // the kept branches to the front, zeros behind (the empty branch's angles and violation)
-            let c = |v: F8| _mm512_maskz_compress_pd(keep, v.0);
-            let r = [
-                c(q[0][0]),
-                c(q[1][0]),
-                c(q[2][0]),
-                c(q[3][0]),
-                c(q[4][0]),
-                c(q[5][0]),
-            ];
-            let (v, w) = (c(viol), c(worst));
-            let len = keep.count_ones() as usize;
-            let live = ((1u32 << len) - 1) as u8;
-            let within = _mm512_cmp_pd_mask::<_CMP_LE_OQ>(v, _mm512_setzero_pd()) & live;
-            let mut va = [0.0; 8];
-            let mut wa = [0.0; 8];
-            _mm512_storeu_pd(va.as_mut_ptr(), v);
-            _mm512_storeu_pd(wa.as_mut_ptr(), w);
-            let mut qa = [[0.0; 8]; 6];
-            for j in 0..6 {
-                _mm512_storeu_pd(qa[j].as_mut_ptr(), r[j]);
-            }
-            let mut branches = [IkBranch::EMPTY; 8];
-            for (k, b) in branches.iter_mut().enumerate() {
-                *b = IkBranch {
-                    q: std::array::from_fn(|j| qa[j][k]),
-                    within_limits: (within >> k) & 1 != 0,
-                    violation: va[k],
-                    worst_joint: wa[k] as u8,
-                };
-            }
-            IkSolutions { branches, len }
+        let mut qa = [[0.0; 8]; 6];
+        let (mut va, mut wa) = ([0.0; 8], [0.0; 8]);
+        for j in 0..6 {
+            q[j][0].store(&mut qa[j]);
         }
+        viol.store(&mut va);
+        worst.store(&mut wa);
+        fill_fields(&qa, &va, &wa, keep)
     }
 
     /// [`fill_f8`] on AVX2 lanes (branches 0..4 and 4..8 per joint).
@@ -837,6 +811,13 @@ mod branch_simd {
             viol[h].store(&mut va[4 * h..]);
             worst[h].store(&mut wa[4 * h..]);
         }
+        fill_fields(&qa, &va, &wa, keep)
+    }
+
+    /// The kept branches (bits of `keep`) of the lanes stored as arrays (angles per joint, violation, worst
+    /// joint per branch), in branch order, field by field: the fills' fallback.
+    #[inline(always)]
+    fn fill_fields(qa: &[[f64; 8]; 6], va: &[f64; 8], wa: &[f64; 8], keep: u8) -> LegSolutions {
         let mut out = IkSolutions::<6, 8>::default();
         for k in 0..8 {
             if (keep >> k) & 1 != 0 {

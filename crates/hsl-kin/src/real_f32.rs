@@ -211,15 +211,8 @@ impl Compute<F8x2> for F16 {
 pub(crate) fn atan2_f32<T: Real>(y: T, x: T) -> T {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
     let c = T::splat;
-    let ax = x.abs();
-    let ay = y.abs();
-    let swap = ay.gt(ax);
-    let mn = T::select(swap, ax, ay);
-    let mx = T::select(swap, ay, ax);
-    let big = mn.gt(c(std::f64::consts::SQRT_2 - 1.0) * mx);
-    let num = T::select(big, mn - mx, mn);
-    let den = T::select(big, mn + mx, mx);
-    let den = T::select(den.gt(c(0.0)), den, c(1.0));
+    let (swap, big, num, den) =
+        crate::fast_math::atan2_reduce(y, x, std::f64::consts::SQRT_2 - 1.0);
     let t = num / den;
     let z = t * t;
     let p = c(8.053_744_495_38e-2).mul_add(z, c(-1.387_768_560_32e-1));
