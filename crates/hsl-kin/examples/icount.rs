@@ -1,4 +1,4 @@
-//! Instruction-count harness for `valgrind --tool=callgrind`: `icount <leg|legflat|legflat32|fk|fkrow> <n>` runs n operations
+//! Instruction-count harness for `valgrind --tool=callgrind`: `icount <leg|legrow|legflat|legflat32|fk|fkrow> <n>` runs n operations
 //! on seeded inputs; the per-operation count is the difference of two runs divided by the difference of n.
 //! `icount <mode> <n> min` instead times 200 rounds of n operations and prints the fastest round per operation
 //! (the minimum filters out the time slices lost to other processes on a loaded machine).
@@ -66,6 +66,12 @@ fn run(
                 black_box(ik.solve(black_box(&ts[k & 1023])).unwrap());
             }
         }
+        "legrow" => {
+            let rows: Vec<[f64; 16]> = ts.iter().map(to_rowmajor).collect();
+            for k in 0..n {
+                black_box(ik.solve_rowmajor(black_box(&rows[k & 1023])).unwrap());
+            }
+        }
         "legflat" => {
             let mut out = vec![0.0; 6 * 1024];
             let mut st = vec![0u8; 1024];
@@ -117,6 +123,25 @@ fn run(
                     .forward_all_rowmajor(black_box(&q), &mut flat)
                     .unwrap();
                 black_box(&flat);
+            }
+        }
+        "fkvar" => {
+            // 64 joint vectors cycled, as in benches/fk.rs
+            let lim = model.joint_limits();
+            let qs: Vec<[f64; NUM_JOINTS]> = (0..64)
+                .map(|k| {
+                    std::array::from_fn(|i| {
+                        let u = ((k * 37 + i * 11) % 64) as f64 / 63.0;
+                        lim[i].0 + (lim[i].1 - lim[i].0) * u
+                    })
+                })
+                .collect();
+            let mut frames = vec![nalgebra::IsometryMatrix3::identity(); model.frame_count()];
+            for k in 0..n {
+                model
+                    .forward_all(black_box(&qs[k & 63]), &mut frames)
+                    .unwrap();
+                black_box(&frames);
             }
         }
         _ => {

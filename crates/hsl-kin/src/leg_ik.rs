@@ -200,7 +200,7 @@ impl LegIk {
                 return unsafe { self.solve_avx2(t, err) };
             }
         }
-        self.solve_impl(t, err, |a, keep| self.finish_portable(a, keep))
+        self.solve_impl::<false, E>(t, err, |a, keep| self.finish_portable(a, keep))
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -211,7 +211,7 @@ impl LegIk {
         err: impl FnOnce(RawFail) -> E,
     ) -> Result<LegSolutions, E> {
         use crate::real::avx512::F8;
-        self.solve_impl(t, err, |a, keep| {
+        self.solve_impl::<true, E>(t, err, |a, keep| {
             let ang = crate::fast_math::atan2_1div(F8::load(&a.ys), F8::load(&a.xs));
             let mut ang8 = [0.0; 8];
             ang.store(&mut ang8);
@@ -248,7 +248,7 @@ impl LegIk {
         err: impl FnOnce(RawFail) -> E,
     ) -> Result<LegSolutions, E> {
         use crate::real::avx2::F4;
-        self.solve_impl(t, err, |a, keep| {
+        self.solve_impl::<true, E>(t, err, |a, keep| {
             let lo = crate::fast_math::atan2_1div(F4::load(&a.ys), F4::load(&a.xs));
             let hi = crate::fast_math::atan2_1div(F4::load(&a.ys[4..]), F4::load(&a.xs[4..]));
             let mut ang8 = [0.0; 8];
@@ -298,30 +298,52 @@ impl LegIk {
     /// The solve on `f64` up to the eight atan2 and its failures in the order they are reported (mapped by `err`),
     /// then `finish(args, kept branches)`.
     #[inline(always)]
-    fn solve_impl<E>(
+    fn solve_impl<const AVX2: bool, E>(
         &self,
         t: PoseIn<'_>,
         err: impl FnOnce(RawFail) -> E,
         finish: impl FnOnce(&LegArgs<f64>, u8) -> LegSolutions,
     ) -> Result<LegSolutions, E> {
-        match self.front_checked(t) {
+        match self.front_checked::<AVX2>(t) {
             Ok((a, keep)) => Ok(finish(&a, keep)),
             Err(e) => Err(err(e)),
         }
     }
 
     /// The input check (unless already done), [`LegIk::front_args`] on `f64` and the failures, in the order they
-    /// are reported; the atan2 arguments and the kept branches (bit b: branch b exists).
+    /// are reported; the atan2 arguments and the kept branches (bit b: branch b exists). `AVX2`: the caller is
+    /// compiled with AVX2 and FMA (then the isometry check runs in its registers).
     #[inline(always)]
-    fn front_checked(&self, t: PoseIn<'_>) -> Result<(LegArgs<f64>, u8), RawFail> {
+    fn front_checked<const AVX2: bool>(
+        &self,
+        t: PoseIn<'_>,
+    ) -> Result<(LegArgs<f64>, u8), RawFail> {
         let checked;
         let t = match t {
             PoseIn::Iso(t) => {
-                checked = RawPose::from_iso(t)?;
+                #[cfg(target_arch = "x86_64")]
+                if AVX2 {
+                    checked = RawPose::from_iso_avx2(t)?;
+                } else {
+                    checked = RawPose::from_iso(t)?;
+                }
+                #[cfg(not(target_arch = "x86_64"))]
+                {
+                    checked = RawPose::from_iso(t)?;
+                }
                 &checked
             }
             PoseIn::RowMajor(t) => {
-                checked = RawPose::from_rowmajor(t)?;
+                #[cfg(target_arch = "x86_64")]
+                if AVX2 {
+                    checked = RawPose::from_rowmajor_avx2(t)?;
+                } else {
+                    checked = RawPose::from_rowmajor(t)?;
+                }
+                #[cfg(not(target_arch = "x86_64"))]
+                {
+                    checked = RawPose::from_rowmajor(t)?;
+                }
                 &checked
             }
             PoseIn::Checked(t) => t,
