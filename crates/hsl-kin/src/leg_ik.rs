@@ -62,6 +62,8 @@ pub struct LegIk {
     /// Whether `base_from_chest` has the identity rotation (then composing with it is a translation).
     base_is_translation: bool,
     tool_inv: RawPose,
+    /// `base_from_chest * x * tool_inv` as axis moves, when it is one (see [`AnkleAxes`]).
+    axes: Option<AnkleAxes>,
     /// Thigh D-H length a4 [m].
     a4: f64,
     /// Tibia D-H length a5 [m].
@@ -146,6 +148,7 @@ impl LegIk {
             base_from_chest: inverse_raw(chain.base()),
             base_is_translation: *chain.base().rotation.matrix() == nalgebra::Matrix3::identity(),
             tool_inv: inverse_raw(chain.tool()),
+            axes: AnkleAxes::of(&inverse_raw(chain.base()), &inverse_raw(chain.tool())),
             a4: j[3].a,
             a5: j[4].a,
             s2,
@@ -318,6 +321,18 @@ impl LegIk {
         &self,
         t: PoseIn<'_>,
     ) -> Result<(LegArgs<f64>, u8), RawFail> {
+        #[cfg(target_arch = "x86_64")]
+        if let (true, Some(ax)) = (AVX2, &self.axes) {
+            // SAFETY (both): `AVX2`: the caller is compiled with AVX2 and FMA.
+            let (r, p) = match t {
+                PoseIn::Iso(t) => unsafe { ax.ankle_from_iso_avx2(t) }?,
+                PoseIn::RowMajor(m) => unsafe { ax.ankle_from_rowmajor_avx2(m) }?,
+                PoseIn::Checked(t) => {
+                    return self.front_failures(self.front_args::<f64>(&t.r, &t.p));
+                }
+            };
+            return self.front_failures(self.front_args_ankle::<f64>(&r, &p));
+        }
         let checked;
         let t = match t {
             PoseIn::Iso(t) => {
@@ -348,7 +363,12 @@ impl LegIk {
             }
             PoseIn::Checked(t) => t,
         };
-        let a = self.front_args::<f64>(&t.r, &t.p);
+        self.front_failures(self.front_args::<f64>(&t.r, &t.p))
+    }
+
+    /// The failures of a front part `a` in the order they are reported, else `a` and the kept branches.
+    #[inline(always)]
+    fn front_failures(&self, a: LegArgs<f64>) -> Result<(LegArgs<f64>, u8), RawFail> {
         if a.overflow {
             return Err(OVERFLOW);
         }
@@ -703,6 +723,11 @@ impl LegIk {
     #[inline(always)]
     pub(crate) fn front_args<T: Real>(&self, r: &[[T; 3]; 3], p: &[T; 3]) -> LegArgs<T> {
         let c = T::splat;
+        if let Some(ax) = &self.axes {
+            // SAFETY: `AnkleAxes` indices are below 3 (built so in `AnkleAxes::of`).
+            let (r, p) = unsafe { ax.apply(|i, k| *r[i].get_unchecked(k), |i| p[i]) };
+            return self.front_args_ankle(&r, &p);
+        }
         // m = base_from_chest * chest_from_sole * tool_inv (the chain base is a pure translation on the
         // MRL-HSL legs: then only its offset is added)
         let b = &self.base_from_chest;
@@ -731,6 +756,14 @@ impl LegIk {
             }
             p[i] = rb[i][0] * c(t.p[0]) + rb[i][1] * c(t.p[1]) + rb[i][2] * c(t.p[2]) + pb[i];
         }
+        self.front_args_ankle(&r, &p)
+    }
+
+    /// [`LegIk::front_args`] from `m = base_from_chest * chest_from_sole * tool_inv` (rotation rows `r`,
+    /// translation `p`): the chest-frame target expressed as the ankle roll frame in the chain base.
+    #[inline(always)]
+    fn front_args_ankle<T: Real>(&self, r: &[[T; 3]; 3], p: &[T; 3]) -> LegArgs<T> {
+        let c = T::splat;
         // The hip centre in the ankle-roll frame 6, and its squared distance to the ankle.
         let hx = -(r[0][0] * p[0] + r[1][0] * p[1] + r[2][0] * p[2]);
         let hy = -(r[0][1] * p[0] + r[1][1] * p[1] + r[2][1] * p[2]);
@@ -816,6 +849,158 @@ impl LegIk {
             singular,
             d2,
         }
+    }
+}
+
+/// `m = base_from_chest * x * tool_inv` as moves of x's entries, when the base is a pure translation and the
+/// tool's rotation only permutes and flips axes, its translation along one axis (every leg whose chain base
+/// and sole frames are axis-aligned, the MRL-HSL legs included): row i of m's rotation is `sign[j] * x[i][col[j]]`
+/// in column j, its translation `x[i][axis] * along + (x_p[i] + base[i])`. The products with the tool's zeros
+/// and ones are exact, so this equals the general product but for the sign of a zero entry; every build and
+/// the batch kernels use the same form.
+#[derive(Debug, Clone, Copy)]
+struct AnkleAxes {
+    col: [usize; 3],
+    sign: [f64; 3],
+    axis: usize,
+    along: f64,
+    base: [f64; 3],
+    /// `col` as 32-bit lane pairs, and the sign bits of `sign` (for a register of one row).
+    perm32: [i32; 8],
+    flip: [f64; 4],
+}
+
+impl AnkleAxes {
+    fn of(base: &RawPose, tool: &RawPose) -> Option<AnkleAxes> {
+        let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        if base.r != identity {
+            return None;
+        }
+        let mut col = [0; 3];
+        let mut sign = [0.0; 3];
+        for j in 0..3 {
+            let nonzero: Vec<usize> = (0..3).filter(|&k| tool.r[k][j] != 0.0).collect();
+            match nonzero[..] {
+                [k] if tool.r[k][j].abs() == 1.0 => {
+                    col[j] = k;
+                    sign[j] = tool.r[k][j];
+                }
+                _ => return None,
+            }
+        }
+        let nonzero: Vec<usize> = (0..3).filter(|&k| tool.p[k] != 0.0).collect();
+        let (axis, along) = match nonzero[..] {
+            [] => (0, 0.0),
+            [k] => (k, tool.p[k]),
+            _ => return None,
+        };
+        let perm32 = std::array::from_fn(|l| {
+            if l < 6 {
+                (2 * col[l / 2] + l % 2) as i32
+            } else {
+                l as i32
+            }
+        });
+        let flip = std::array::from_fn(|j| if j < 3 && sign[j] < 0.0 { -0.0 } else { 0.0 });
+        Some(AnkleAxes {
+            col,
+            sign,
+            axis,
+            along,
+            base: base.p,
+            perm32,
+            flip,
+        })
+    }
+
+    /// The input check of `t` ([`RawPose::from_iso`]'s verdict) and m, in AVX2 registers: the rows permuted
+    /// and their signs flipped (`x * -1` is `-x` exactly), the translation as in [`AnkleAxes::apply`].
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA (the caller is compiled with them).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn ankle_from_iso_avx2(
+        &self,
+        t: &IsometryMatrix3<f64>,
+    ) -> Result<([[f64; 3]; 3], [f64; 3]), crate::pose::InputError> {
+        use crate::pose::rigid_avx2;
+        let rows = rigid_avx2::iso_rows(t);
+        // SAFETY: AVX2 (the caller's contract).
+        if !unsafe { rigid_avx2::rotation_ok(rows[0], rows[1], rows[2]) }
+            || !rigid_avx2::translation_finite(t)
+        {
+            crate::pose::raw_of(t).checked()?;
+        }
+        let x = t.rotation.matrix();
+        let v = &t.translation.vector;
+        let p = std::array::from_fn(|i| x[(i, self.axis)] * self.along + (v[i] + self.base[i]));
+        // SAFETY: AVX2 (the caller's contract).
+        Ok((unsafe { self.rotate_rows_avx2(rows) }, p))
+    }
+
+    /// [`AnkleAxes::ankle_from_iso_avx2`] for a row-major 4x4 target ([`RawPose::from_rowmajor`]'s verdict).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA (the caller is compiled with them).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn ankle_from_rowmajor_avx2(
+        &self,
+        m: &[f64; 16],
+    ) -> Result<([[f64; 3]; 3], [f64; 3]), crate::pose::InputError> {
+        use crate::pose::rigid_avx2;
+        let rows = rigid_avx2::rowmajor_rows(m);
+        if !rigid_avx2::rowmajor_rows_ok(rows) {
+            RawPose::from_rowmajor_cold(m)?;
+        }
+        let p = std::array::from_fn(|i| {
+            m[4 * i + self.axis] * self.along + (m[4 * i + 3] + self.base[i])
+        });
+        // SAFETY: AVX2 (the caller's contract).
+        Ok((
+            unsafe { self.rotate_rows_avx2([rows[0], rows[1], rows[2]]) },
+            p,
+        ))
+    }
+
+    /// The rotation of m from the target's rotation rows (lanes 0..3 of each register).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn rotate_rows_avx2(&self, rows: [std::arch::x86_64::__m256d; 3]) -> [[f64; 3]; 3] {
+        use std::arch::x86_64::*;
+        let mut r = [[0.0; 4]; 3];
+        // SAFETY: AVX2; the index and sign vectors hold 8 i32 and 4 f64.
+        unsafe {
+            let idx = _mm256_loadu_si256(self.perm32.as_ptr().cast());
+            let flip = _mm256_loadu_pd(self.flip.as_ptr());
+            for (o, row) in r.iter_mut().zip(rows) {
+                let m = _mm256_permutevar8x32_ps(_mm256_castpd_ps(row), idx);
+                _mm256_storeu_pd(o.as_mut_ptr(), _mm256_xor_pd(_mm256_castps_pd(m), flip));
+            }
+        }
+        r.map(|row| [row[0], row[1], row[2]])
+    }
+
+    /// m from the entries `x(i, k)` of the target's rotation and `x_p(i)` of its translation.
+    ///
+    /// # Safety
+    /// `x` is called with `i, k < 3` only, so it may index unchecked.
+    #[inline(always)]
+    unsafe fn apply<T: Real>(
+        &self,
+        x: impl Fn(usize, usize) -> T,
+        x_p: impl Fn(usize) -> T,
+    ) -> ([[T; 3]; 3], [T; 3]) {
+        let c = T::splat;
+        let r =
+            std::array::from_fn(|i| std::array::from_fn(|j| x(i, self.col[j]) * c(self.sign[j])));
+        let p =
+            std::array::from_fn(|i| x(i, self.axis) * c(self.along) + (x_p(i) + c(self.base[i])));
+        (r, p)
     }
 }
 
@@ -1046,9 +1231,19 @@ mod tests {
                 if let Ok(s) = &want {
                     kept[s.len()] += 1;
                 }
-                for ik in ref_builds {
-                    let got = ik.solve_rowmajor(&m);
-                    match (&got, &want) {
+                // the same pose as an isometry (which has no bottom row to check)
+                let iso = crate::pose::iso_from_parts(
+                    [m[3], m[7], m[11]],
+                    [[m[0], m[1], m[2]], [m[4], m[5], m[6]], [m[8], m[9], m[10]]],
+                );
+                let want_iso = portable.solve(&iso);
+                for (ik, iso_form) in ref_builds.iter().flat_map(|ik| [(ik, false), (ik, true)]) {
+                    let (got, want) = if iso_form {
+                        (ik.solve(&iso), &want_iso)
+                    } else {
+                        (ik.solve_rowmajor(&m), &want)
+                    };
+                    match (&got, want) {
                         (Ok(a), Ok(b)) => {
                             assert_eq!(a.len(), b.len());
                             for (x, y) in a.slots().iter().zip(b.slots()) {

@@ -87,7 +87,7 @@ impl RawPose {
 
     #[cold]
     #[inline(never)]
-    fn from_rowmajor_cold(m: &[f64; 16]) -> Result<RawPose, InputError> {
+    pub fn from_rowmajor_cold(m: &[f64; 16]) -> Result<RawPose, InputError> {
         RawPose::from_rowmajor(m)
     }
 
@@ -105,7 +105,7 @@ impl RawPose {
     /// [`RawPose::from_iso`]'s checks in order, with their verdict (for a pose that `is_rigid_fast` rejects).
     #[cold]
     #[inline(never)]
-    fn checked(self) -> Result<RawPose, InputError> {
+    pub fn checked(self) -> Result<RawPose, InputError> {
         if !(self.r.iter().flatten().all(|x| x.is_finite()) && self.p.iter().all(|x| x.is_finite()))
         {
             return Err(InputError::NonFinite);
@@ -198,9 +198,22 @@ pub(crate) mod rigid_avx2 {
     /// Whether `t` passes the checks of [`super::RawPose::from_iso`].
     #[inline(always)]
     pub fn iso_is_rigid(t: &IsometryMatrix3<f64>) -> bool {
-        let m = t.rotation.matrix().as_slice();
+        let [r0, r1, r2] = iso_rows(t);
+        // SAFETY: as above.
+        unsafe { rotation_ok(r0, r1, r2) & translation_finite(t) }
+    }
+
+    /// Whether the translation of `t` is finite.
+    #[inline(always)]
+    pub fn translation_finite(t: &IsometryMatrix3<f64>) -> bool {
         let v = &t.translation.vector;
-        let p_finite = (v.x * 0.0 + v.y * 0.0) + v.z * 0.0 == 0.0;
+        (v.x * 0.0 + v.y * 0.0) + v.z * 0.0 == 0.0
+    }
+
+    /// The rotation rows of `t`, one per register (lane 3 unused).
+    #[inline(always)]
+    pub fn iso_rows(t: &IsometryMatrix3<f64>) -> [__m256d; 3] {
+        let m = t.rotation.matrix().as_slice();
         unsafe {
             // column-major: lo = a0 a1 a2 b0, hi = b1 b2 c0 c1 (a, b, c the columns); the rows, lane 3 unused
             let lo = _mm256_loadu_pd(m.as_ptr());
@@ -215,7 +228,7 @@ pub(crate) mod rigid_avx2 {
                 _mm256_blend_pd::<0b0001>(hi, _mm256_permute4x64_pd::<0b00_00_00_10>(lo)),
                 c2,
             );
-            rotation_ok(r0, r1, r2) & p_finite
+            [r0, r1, r2]
         }
     }
 
@@ -223,9 +236,19 @@ pub(crate) mod rigid_avx2 {
     /// [`iso_is_rigid`] and the bottom row within the tolerance of (0, 0, 0, 1).
     #[inline(always)]
     pub fn rowmajor_is_rigid(m: &[f64; 16]) -> bool {
+        rowmajor_rows_ok(rowmajor_rows(m))
+    }
+
+    /// The 4 rows of `m`, one per register.
+    #[inline(always)]
+    pub fn rowmajor_rows(m: &[f64; 16]) -> [__m256d; 4] {
+        unsafe { std::array::from_fn(|k| _mm256_loadu_pd(m[4 * k..].as_ptr())) }
+    }
+
+    /// [`rowmajor_is_rigid`] on the rows of [`rowmajor_rows`].
+    #[inline(always)]
+    pub fn rowmajor_rows_ok([r0, r1, r2, b]: [__m256d; 4]) -> bool {
         unsafe {
-            let row = |k: usize| _mm256_loadu_pd(m[4 * k..].as_ptr());
-            let (r0, r1, r2, b) = (row(0), row(1), row(2), row(3));
             // x * 0 is 0 for finite x, NaN otherwise
             let z = _mm256_setzero_pd();
             let zero = _mm256_add_pd(
@@ -245,7 +268,7 @@ pub(crate) mod rigid_avx2 {
 
     /// The rotation checks on its rows `r0..r2` (lanes 0..3).
     #[inline(always)]
-    unsafe fn rotation_ok(r0: __m256d, r1: __m256d, r2: __m256d) -> bool {
+    pub unsafe fn rotation_ok(r0: __m256d, r1: __m256d, r2: __m256d) -> bool {
         unsafe {
             // lane j: column j . column j; column j . column j+1 (mod 3); both as (row 0 + row 1) + row 2
             let sq = _mm256_add_pd(
