@@ -321,15 +321,22 @@ impl LegIk {
         &self,
         t: PoseIn<'_>,
     ) -> Result<(LegArgs<f64>, u8), RawFail> {
-        #[cfg(target_arch = "x86_64")]
-        if let (true, Some(ax)) = (AVX2, &self.axes) {
-            // SAFETY (both): `AVX2`: the caller is compiled with AVX2 and FMA.
+        if let (Some(ax), false) = (&self.axes, matches!(t, PoseIn::Checked(_))) {
             let (r, p) = match t {
-                PoseIn::Iso(t) => unsafe { ax.ankle_from_iso_avx2(t) }?,
-                PoseIn::RowMajor(m) => unsafe { ax.ankle_from_rowmajor_avx2(m) }?,
-                PoseIn::Checked(t) => {
-                    return self.front_failures(self.front_args::<f64>(&t.r, &t.p));
+                // SAFETY (both): `AVX2`: the caller is compiled with AVX2 and FMA.
+                #[cfg(target_arch = "x86_64")]
+                PoseIn::Iso(t) if AVX2 => unsafe { ax.ankle_from_iso_avx2(t) }?,
+                #[cfg(target_arch = "x86_64")]
+                PoseIn::RowMajor(m) if AVX2 => unsafe { ax.ankle_from_rowmajor_avx2(m) }?,
+                PoseIn::Iso(t) => {
+                    let t = RawPose::from_iso(t)?;
+                    ax.apply(&t.r, &t.p)
                 }
+                PoseIn::RowMajor(m) => {
+                    let t = RawPose::from_rowmajor(m)?;
+                    ax.apply(&t.r, &t.p)
+                }
+                PoseIn::Checked(_) => unreachable!("excluded above"),
             };
             return self.front_failures(self.front_args_ankle::<f64>(&r, &p));
         }
@@ -723,11 +730,6 @@ impl LegIk {
     #[inline(always)]
     pub(crate) fn front_args<T: Real>(&self, r: &[[T; 3]; 3], p: &[T; 3]) -> LegArgs<T> {
         let c = T::splat;
-        if let Some(ax) = &self.axes {
-            // SAFETY: `AnkleAxes` indices are below 3 (built so in `AnkleAxes::of`).
-            let (r, p) = unsafe { ax.apply(|i, k| *r[i].get_unchecked(k), |i| p[i]) };
-            return self.front_args_ankle(&r, &p);
-        }
         // m = base_from_chest * chest_from_sole * tool_inv (the chain base is a pure translation on the
         // MRL-HSL legs: then only its offset is added)
         let b = &self.base_from_chest;
@@ -855,9 +857,13 @@ impl LegIk {
 /// `m = base_from_chest * x * tool_inv` as moves of x's entries, when the base is a pure translation and the
 /// tool's rotation only permutes and flips axes, its translation along one axis (every leg whose chain base
 /// and sole frames are axis-aligned, the MRL-HSL legs included): row i of m's rotation is `sign[j] * x[i][col[j]]`
-/// in column j, its translation `x[i][axis] * along + (x_p[i] + base[i])`. The products with the tool's zeros
-/// and ones are exact, so this equals the general product but for the sign of a zero entry; every build and
-/// the batch kernels use the same form.
+/// in column j, its translation `x[i][axis] * along + (x_p[i] + base[i])`.
+///
+/// The per-target solves ([`LegIk::solve`], [`LegIk::solve_rowmajor`]) use this form in every build. The
+/// products with the tool's zeros and ones are exact, so it equals the general product of the batch kernels
+/// (and of the already-checked per-row solves behind them), whose lanes a runtime permutation would force
+/// through memory, but for the sign of a zero entry of m: the two paths give equal angles, bit for bit but
+/// for the sign of a zero angle (`leg_ik` test `per_target_and_batch_agree_on_axis_aligned_targets`).
 #[derive(Debug, Clone, Copy)]
 struct AnkleAxes {
     col: [usize; 3],
@@ -985,21 +991,14 @@ impl AnkleAxes {
         r.map(|row| [row[0], row[1], row[2]])
     }
 
-    /// m from the entries `x(i, k)` of the target's rotation and `x_p(i)` of its translation.
-    ///
-    /// # Safety
-    /// `x` is called with `i, k < 3` only, so it may index unchecked.
+    /// m from the target's rotation rows `x` and translation `x_p`.
     #[inline(always)]
-    unsafe fn apply<T: Real>(
-        &self,
-        x: impl Fn(usize, usize) -> T,
-        x_p: impl Fn(usize) -> T,
-    ) -> ([[T; 3]; 3], [T; 3]) {
+    fn apply<T: Real>(&self, x: &[[T; 3]; 3], x_p: &[T; 3]) -> ([[T; 3]; 3], [T; 3]) {
         let c = T::splat;
         let r =
-            std::array::from_fn(|i| std::array::from_fn(|j| x(i, self.col[j]) * c(self.sign[j])));
+            std::array::from_fn(|i| std::array::from_fn(|j| x[i][self.col[j]] * c(self.sign[j])));
         let p =
-            std::array::from_fn(|i| x(i, self.axis) * c(self.along) + (x_p(i) + c(self.base[i])));
+            std::array::from_fn(|i| x[i][self.axis] * c(self.along) + (x_p[i] + c(self.base[i])));
         (r, p)
     }
 }
@@ -1190,6 +1189,95 @@ mod tests {
     use crate::robot_model::{ChainId, RobotModel};
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    /// Targets with exact zeros in their rotation and translation (where the per-target form of
+    /// `AnkleAxes` and the general product can differ in the sign of a zero): FK of joint vectors made of 0,
+    /// +-pi/2 and a few other angles, and axis-aligned poses near the standing one.
+    fn axis_aligned_targets(chain: &DhChain) -> Vec<[f64; 16]> {
+        let mut out = Vec::new();
+        let vals = [
+            0.0,
+            -0.0,
+            std::f64::consts::FRAC_PI_2,
+            -std::f64::consts::FRAC_PI_2,
+            0.3,
+            -0.6,
+        ];
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..3000 {
+            let q: Vec<f64> = (0..6)
+                .map(|_| vals[rng.random_range(0..vals.len())])
+                .collect();
+            out.push(crate::pose::to_rowmajor(&chain.chest_from_tip(&q).unwrap()));
+        }
+        let stand = crate::pose::to_rowmajor(&chain.chest_from_tip(&[0.0; 6]).unwrap());
+        for k in 0..64 {
+            let mut m = stand;
+            // signed permutation rotations about z (yaw by multiples of pi/2) and a lowered, shifted hip
+            let (c, s) = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)][k % 4];
+            m[0] = c;
+            m[1] = -s;
+            m[4] = s;
+            m[5] = c;
+            m[3] = [0.0, -0.0, 0.02, -0.03][(k / 4) % 4];
+            m[11] += [0.0, 0.05, 0.1, 0.2][k / 16];
+            out.push(m);
+        }
+        out
+    }
+
+    #[test]
+    fn per_target_and_batch_agree_on_axis_aligned_targets() {
+        let model = RobotModel::builtin().unwrap();
+        for id in [ChainId::RLeg, ChainId::LLeg] {
+            let fast = model.leg(if id == ChainId::RLeg {
+                crate::Side::Right
+            } else {
+                crate::Side::Left
+            });
+            assert!(
+                fast.axes.is_some(),
+                "the MRL-HSL legs take the axis-move form"
+            );
+            let mut portable = fast.clone();
+            portable.build = Build::Portable;
+            let (mut solved, mut zeros) = (0, 0);
+            for m in axis_aligned_targets(fast.chain()) {
+                for ik in [fast, &portable] {
+                    let per_target = ik.solve_rowmajor(&m);
+                    let general = RawPose::from_rowmajor(&m)
+                        .map_err(RawFail::from)
+                        .and_then(|t| ik.solve_raw(&t))
+                        .map_err(|e| e.into_error(ik.chain.name()));
+                    match (&per_target, &general) {
+                        (Ok(a), Ok(b)) => {
+                            solved += 1;
+                            assert_eq!(a.len(), b.len(), "{m:?}");
+                            for (x, y) in a.branches().iter().zip(b.branches()) {
+                                // equal as numbers; bit for bit but for the sign of a zero
+                                assert_eq!(x.q, y.q, "{m:?}");
+                                assert_eq!(x.violation, y.violation, "{m:?}");
+                                assert_eq!(
+                                    (x.within_limits, x.worst_joint),
+                                    (y.within_limits, y.worst_joint)
+                                );
+                                for (u, v) in x.q.iter().zip(&y.q) {
+                                    if u.to_bits() != v.to_bits() {
+                                        assert_eq!(*u, 0.0, "{m:?}");
+                                        zeros += 1;
+                                    }
+                                }
+                            }
+                        }
+                        (Err(a), Err(b)) => assert_eq!(format!("{a:?}"), format!("{b:?}")),
+                        _ => panic!("{m:?}: {per_target:?} vs {general:?}"),
+                    }
+                }
+            }
+            assert!(solved > 1000, "{solved} solved");
+            eprintln!("{id:?}: {solved} solved, {zeros} angles differing in the sign of a zero");
+        }
+    }
 
     /// The AVX-512 build (where the CPU has it), the AVX2+FMA build and the portable build of the per-target
     /// solve give the same result bit for bit: every slot of the solutions (angles, limit flags, violations,
