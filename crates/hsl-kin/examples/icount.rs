@@ -1,4 +1,4 @@
-//! Instruction-count harness for `valgrind --tool=callgrind`: `icount <leg|legrow|legflat|legflat32|fk|fkrow> <n>` runs n operations
+//! Instruction-count harness for `valgrind --tool=callgrind`: `icount <leg|leglat|legrow|legflat|legflat32|fk|fkrow> <n>` runs n operations
 //! on seeded inputs; the per-operation count is the difference of two runs divided by the difference of n.
 //! `icount <mode> <n> min` instead times 200 rounds of n operations and prints the fastest round per operation
 //! (the minimum filters out the time slices lost to other processes on a loaded machine).
@@ -65,6 +65,17 @@ fn run(
             for k in 0..n {
                 black_box(ik.solve(black_box(&ts[k & 1023])).unwrap());
             }
+        }
+        "leglat" => {
+            // each target depends on the previous result: the latency of one solve
+            let mut dep = 0.0;
+            for k in 0..n {
+                let mut t = ts[k & 1023];
+                t.translation.vector.x += dep;
+                let s = ik.solve(&t).unwrap();
+                dep = s.branches()[0].q[0] * 1e-300 * 1e-300;
+            }
+            black_box(dep);
         }
         "legrow" => {
             let rows: Vec<[f64; 16]> = ts.iter().map(to_rowmajor).collect();

@@ -558,13 +558,14 @@ pub(crate) trait BranchVec: crate::real::Real {
 }
 
 /// The servo angles of the 8 leg branches (vectors of `T::LANES` branches, `K` per joint: joint-major as in
-/// [`BranchLanes`]), their largest limit excess (0 when within) and its joint (first on ties, as a small
-/// integer value): the operations of [`lanes_from_theta`] and `BranchLanes::violations`, lane for lane, on the
-/// D-H angles `theta`.
+/// [`BranchLanes`]), their largest limit excess (0 when within) and its joint (first on ties, as
+/// `worst_codes[joint]`; code 0 must be joint 0's): the operations of [`lanes_from_theta`] and
+/// `BranchLanes::violations`, lane for lane, on the D-H angles `theta`.
 #[inline(always)]
 pub(crate) fn convert_branch_lanes<T: BranchVec, const K: usize>(
     theta: &[[T; K]; 6],
     lanes: &LaneMaps<48>,
+    worst_codes: &[f64; 6],
 ) -> ([[T; K]; 6], [T; K], [T; K]) {
     let c = T::splat;
     let mut q = [[c(0.0); K]; 6];
@@ -597,7 +598,7 @@ pub(crate) fn convert_branch_lanes<T: BranchVec, const K: usize>(
             let e = (lower - v).max_sel(v - upper);
             let gt = e.gt(viol[g]);
             viol[g] = T::select(gt, e, viol[g]);
-            worst[g] = T::select(gt, c(j as f64), worst[g]);
+            worst[g] = T::select(gt, c(worst_codes[j]), worst[g]);
         }
     }
     (q, viol, worst)
@@ -680,6 +681,17 @@ mod branch_simd {
     } else {
         0
     };
+    /// The worst-joint codes of [`super::convert_branch_lanes`] for these fills: the bit patterns of the row's
+    /// last 8 bytes holding the joint (so that no conversion is needed).
+    pub(crate) const WORST_CODES: [f64; 6] = {
+        let mut c = [0.0; 6];
+        let mut j = 0;
+        while j < 6 {
+            c[j] = f64::from_bits((j as u64) << WORST_SHIFT);
+            j += 1;
+        }
+        c
+    };
     const WITHIN_BIT: i64 = if ROW_LAYOUT {
         1 << (8 * (std::mem::offset_of!(IkBranch<6>, within_limits) - 56))
     } else {
@@ -698,8 +710,7 @@ mod branch_simd {
             let len = keep.count_ones() as usize;
             // the last 8 bytes of each row: worst joint and within-limits flag (of the kept branches)
             let within = _mm512_cmp_pd_mask::<_CMP_LE_OQ>(viol.0, _mm512_setzero_pd()) & keep;
-            let w = _mm512_cvtepu32_epi64(_mm512_cvttpd_epi32(worst.0));
-            let w = _mm512_slli_epi64::<WORST_SHIFT>(w);
+            let w = _mm512_castpd_si512(worst.0);
             let w = _mm512_mask_or_epi64(w, within, w, _mm512_set1_epi64(WITHIN_BIT));
             let mut r = [
                 q[0][0].0,
@@ -782,8 +793,7 @@ mod branch_simd {
             for h in 0..2 {
                 // the last 8 bytes of each row: worst joint and within-limits flag
                 let within = _mm256_cmp_pd::<_CMP_LE_OQ>(viol[h].0, z);
-                let w = _mm256_cvtepu32_epi64(_mm256_cvttpd_epi32(worst[h].0));
-                let w = _mm256_slli_epi64::<{ WORST_SHIFT as i32 }>(w);
+                let w = _mm256_castpd_si256(worst[h].0);
                 let flag =
                     _mm256_and_si256(_mm256_castpd_si256(within), _mm256_set1_epi64x(WITHIN_BIT));
                 let w = _mm256_castsi256_pd(_mm256_or_si256(w, flag));
@@ -825,7 +835,7 @@ mod branch_simd {
                     q: std::array::from_fn(|j| qa[j][k]),
                     within_limits: va[k] <= 0.0,
                     violation: va[k],
-                    worst_joint: wa[k] as u8,
+                    worst_joint: (wa[k].to_bits() >> WORST_SHIFT) as u8,
                 });
             }
         }
@@ -833,4 +843,4 @@ mod branch_simd {
     }
 }
 #[cfg(target_arch = "x86_64")]
-pub(crate) use branch_simd::{fill_f4, fill_f8};
+pub(crate) use branch_simd::{WORST_CODES, fill_f4, fill_f8};

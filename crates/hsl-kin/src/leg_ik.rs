@@ -29,7 +29,7 @@ use crate::ik_solutions::{
     convert_branch_lanes, lanes_from_theta, leg_keep_bits, pick_nearest,
 };
 #[cfg(target_arch = "x86_64")]
-use crate::ik_solutions::{fill_f4, fill_f8};
+use crate::ik_solutions::{WORST_CODES, fill_f4, fill_f8};
 use crate::leg_batch::{Arith, Refs};
 use crate::pose::RawPose;
 use crate::real::Real;
@@ -229,7 +229,7 @@ impl LegIk {
     fn finish_f8(&self, ang8: &[f64; 8], keep: u8) -> LegSolutions {
         use crate::real::avx512::F8;
         let theta = branch_theta::<F8, 1>(ang8);
-        let (q, viol, worst) = convert_branch_lanes(&theta, &self.lanes);
+        let (q, viol, worst) = convert_branch_lanes(&theta, &self.lanes, &WORST_CODES);
         fill_f8(&q, viol[0], worst[0], keep)
     }
 
@@ -239,7 +239,7 @@ impl LegIk {
     fn finish_f4(&self, ang8: &[f64; 8], keep: u8) -> LegSolutions {
         use crate::real::avx2::F4;
         let theta = branch_theta::<F4, 2>(ang8);
-        let (q, viol, worst) = convert_branch_lanes(&theta, &self.lanes);
+        let (q, viol, worst) = convert_branch_lanes(&theta, &self.lanes, &WORST_CODES);
         fill_f4(&q, viol, worst, keep)
     }
 
