@@ -342,30 +342,23 @@ impl LegIk {
         }
         let checked;
         let t = match t {
-            PoseIn::Iso(t) => {
-                #[cfg(target_arch = "x86_64")]
-                if AVX2 {
-                    checked = RawPose::from_iso_avx2(t)?;
-                } else {
-                    checked = RawPose::from_iso(t)?;
-                }
-                #[cfg(not(target_arch = "x86_64"))]
-                {
-                    checked = RawPose::from_iso(t)?;
-                }
+            // SAFETY (both): `AVX2`: the caller is compiled with AVX2 and FMA.
+            #[cfg(target_arch = "x86_64")]
+            PoseIn::Iso(t) if AVX2 => {
+                checked = unsafe { RawPose::from_iso_avx2(t) }?;
                 &checked
             }
-            PoseIn::RowMajor(t) => {
-                #[cfg(target_arch = "x86_64")]
-                if AVX2 {
-                    checked = RawPose::from_rowmajor_avx2(t)?;
-                } else {
-                    checked = RawPose::from_rowmajor(t)?;
-                }
-                #[cfg(not(target_arch = "x86_64"))]
-                {
-                    checked = RawPose::from_rowmajor(t)?;
-                }
+            #[cfg(target_arch = "x86_64")]
+            PoseIn::RowMajor(m) if AVX2 => {
+                checked = unsafe { RawPose::from_rowmajor_avx2(m) }?;
+                &checked
+            }
+            PoseIn::Iso(t) => {
+                checked = RawPose::from_iso(t)?;
+                &checked
+            }
+            PoseIn::RowMajor(m) => {
+                checked = RawPose::from_rowmajor(m)?;
                 &checked
             }
             PoseIn::Checked(t) => t,
@@ -931,8 +924,8 @@ impl AnkleAxes {
         t: &IsometryMatrix3<f64>,
     ) -> Result<([[f64; 3]; 3], [f64; 3]), crate::pose::InputError> {
         use crate::pose::rigid_avx2;
-        let rows = rigid_avx2::iso_rows(t);
-        // SAFETY: AVX2 (the caller's contract).
+        // SAFETY (both): AVX2 (the caller's contract).
+        let rows = unsafe { rigid_avx2::iso_rows(t) };
         if !unsafe { rigid_avx2::rotation_ok(rows[0], rows[1], rows[2]) }
             || !rigid_avx2::translation_finite(t)
         {
@@ -956,8 +949,9 @@ impl AnkleAxes {
         m: &[f64; 16],
     ) -> Result<([[f64; 3]; 3], [f64; 3]), crate::pose::InputError> {
         use crate::pose::rigid_avx2;
-        let rows = rigid_avx2::rowmajor_rows(m);
-        if !rigid_avx2::rowmajor_rows_ok(rows) {
+        // SAFETY (both): AVX2 (the caller's contract).
+        let rows = unsafe { rigid_avx2::rowmajor_rows(m) };
+        if !unsafe { rigid_avx2::rowmajor_rows_ok(rows) } {
             RawPose::from_rowmajor_cold(m)?;
         }
         let p = std::array::from_fn(|i| {

@@ -75,8 +75,12 @@ impl RawPose {
     /// [`rigid_avx2::rowmajor_is_rigid`]). Only for functions compiled with AVX2 and FMA.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    pub fn from_rowmajor_avx2(m: &[f64; 16]) -> Result<RawPose, InputError> {
-        if rigid_avx2::rowmajor_is_rigid(m) {
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    pub unsafe fn from_rowmajor_avx2(m: &[f64; 16]) -> Result<RawPose, InputError> {
+        // SAFETY: the caller's contract.
+        if unsafe { rigid_avx2::rowmajor_is_rigid(m) } {
             return Ok(RawPose {
                 r: [[m[0], m[1], m[2]], [m[4], m[5], m[6]], [m[8], m[9], m[10]]],
                 p: [m[3], m[7], m[11]],
@@ -95,8 +99,12 @@ impl RawPose {
     /// [`rigid_avx2::iso_is_rigid`]). Only for functions compiled with AVX2 and FMA.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    pub fn from_iso_avx2(t: &IsometryMatrix3<f64>) -> Result<RawPose, InputError> {
-        if rigid_avx2::iso_is_rigid(t) {
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    pub unsafe fn from_iso_avx2(t: &IsometryMatrix3<f64>) -> Result<RawPose, InputError> {
+        // SAFETY: the caller's contract.
+        if unsafe { rigid_avx2::iso_is_rigid(t) } {
             return Ok(raw_of(t));
         }
         raw_of(t).checked()
@@ -192,15 +200,20 @@ pub(crate) mod rigid_avx2 {
     use nalgebra::IsometryMatrix3;
     use std::arch::x86_64::*;
 
-    // SAFETY (every `unsafe` block below): the intrinsics need AVX2, which the callers are compiled with (see
-    // `RawPose::from_iso_avx2`); the loads read 4 + 4 + 1 of the rotation's 9 contiguous entries.
+    // SAFETY (every `unsafe` block below): the intrinsics need AVX2, which the callers of these `unsafe fn`
+    // guarantee (their contract); the loads read 4 + 4 + 1 of the rotation's 9 contiguous entries, or the
+    // 4 rows of a 4x4 matrix.
 
     /// Whether `t` passes the checks of [`super::RawPose::from_iso`].
     #[inline(always)]
-    pub fn iso_is_rigid(t: &IsometryMatrix3<f64>) -> bool {
-        let [r0, r1, r2] = iso_rows(t);
-        // SAFETY: as above.
-        unsafe { rotation_ok(r0, r1, r2) & translation_finite(t) }
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    pub unsafe fn iso_is_rigid(t: &IsometryMatrix3<f64>) -> bool {
+        unsafe {
+            let [r0, r1, r2] = iso_rows(t);
+            rotation_ok(r0, r1, r2) & translation_finite(t)
+        }
     }
 
     /// Whether the translation of `t` is finite.
@@ -212,7 +225,10 @@ pub(crate) mod rigid_avx2 {
 
     /// The rotation rows of `t`, one per register (lane 3 unused).
     #[inline(always)]
-    pub fn iso_rows(t: &IsometryMatrix3<f64>) -> [__m256d; 3] {
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    pub unsafe fn iso_rows(t: &IsometryMatrix3<f64>) -> [__m256d; 3] {
         let m = t.rotation.matrix().as_slice();
         unsafe {
             // column-major: lo = a0 a1 a2 b0, hi = b1 b2 c0 c1 (a, b, c the columns); the rows, lane 3 unused
@@ -235,19 +251,28 @@ pub(crate) mod rigid_avx2 {
     /// Whether `m` passes the checks of [`super::RawPose::from_rowmajor`]: every entry finite, the rotation as in
     /// [`iso_is_rigid`] and the bottom row within the tolerance of (0, 0, 0, 1).
     #[inline(always)]
-    pub fn rowmajor_is_rigid(m: &[f64; 16]) -> bool {
-        rowmajor_rows_ok(rowmajor_rows(m))
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    pub unsafe fn rowmajor_is_rigid(m: &[f64; 16]) -> bool {
+        unsafe { rowmajor_rows_ok(rowmajor_rows(m)) }
     }
 
     /// The 4 rows of `m`, one per register.
     #[inline(always)]
-    pub fn rowmajor_rows(m: &[f64; 16]) -> [__m256d; 4] {
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    pub unsafe fn rowmajor_rows(m: &[f64; 16]) -> [__m256d; 4] {
         unsafe { std::array::from_fn(|k| _mm256_loadu_pd(m[4 * k..].as_ptr())) }
     }
 
     /// [`rowmajor_is_rigid`] on the rows of [`rowmajor_rows`].
     #[inline(always)]
-    pub fn rowmajor_rows_ok([r0, r1, r2, b]: [__m256d; 4]) -> bool {
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    pub unsafe fn rowmajor_rows_ok([r0, r1, r2, b]: [__m256d; 4]) -> bool {
         unsafe {
             // x * 0 is 0 for finite x, NaN otherwise
             let z = _mm256_setzero_pd();
@@ -267,6 +292,9 @@ pub(crate) mod rigid_avx2 {
     }
 
     /// The rotation checks on its rows `r0..r2` (lanes 0..3).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
     #[inline(always)]
     pub unsafe fn rotation_ok(r0: __m256d, r1: __m256d, r2: __m256d) -> bool {
         unsafe {
@@ -352,12 +380,14 @@ mod tests {
 
     #[target_feature(enable = "avx2,fma")]
     fn iso_avx2(t: &IsometryMatrix3<f64>) -> Result<RawPose, InputError> {
-        RawPose::from_iso_avx2(t)
+        // SAFETY: compiled with AVX2, called only where it was detected.
+        unsafe { RawPose::from_iso_avx2(t) }
     }
 
     #[target_feature(enable = "avx2,fma")]
     fn rowmajor_avx2(m: &[f64; 16]) -> Result<RawPose, InputError> {
-        RawPose::from_rowmajor_avx2(m)
+        // SAFETY: compiled with AVX2, called only where it was detected.
+        unsafe { RawPose::from_rowmajor_avx2(m) }
     }
 
     /// Poses on both sides of every check: rotations with a column or row scaled or sheared to just inside and
