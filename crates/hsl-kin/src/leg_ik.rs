@@ -321,25 +321,21 @@ impl LegIk {
         &self,
         t: PoseIn<'_>,
     ) -> Result<(LegArgs<f64>, u8), RawFail> {
-        if let (Some(ax), false) = (&self.axes, matches!(t, PoseIn::Checked(_))) {
-            let (r, p) = match t {
-                // SAFETY (both): `AVX2`: the caller is compiled with AVX2 and FMA.
-                #[cfg(target_arch = "x86_64")]
-                PoseIn::Iso(t) if AVX2 => unsafe { ax.ankle_from_iso_avx2(t) }?,
-                #[cfg(target_arch = "x86_64")]
-                PoseIn::RowMajor(m) if AVX2 => unsafe { ax.ankle_from_rowmajor_avx2(m) }?,
-                PoseIn::Iso(t) => {
-                    let t = RawPose::from_iso(t)?;
-                    ax.apply(&t.r, &t.p)
-                }
-                PoseIn::RowMajor(m) => {
-                    let t = RawPose::from_rowmajor(m)?;
-                    ax.apply(&t.r, &t.p)
-                }
-                PoseIn::Checked(_) => unreachable!("excluded above"),
+        // the per-target solves of an axis-aligned leg, in the SIMD builds: the check and the axis moves in
+        // registers
+        #[cfg(target_arch = "x86_64")]
+        if let (true, Some(ax)) = (AVX2, &self.axes) {
+            // SAFETY (both): `AVX2`: the caller is compiled with AVX2 and FMA.
+            let ankle = match t {
+                PoseIn::Iso(t) => Some(unsafe { ax.ankle_from_iso_avx2(t) }?),
+                PoseIn::RowMajor(m) => Some(unsafe { ax.ankle_from_rowmajor_avx2(m) }?),
+                PoseIn::Checked(_) => None,
             };
-            return self.front_failures(self.front_args_ankle::<f64>(&r, &p));
+            if let Some((r, p)) = ankle {
+                return self.front_failures(self.front_args_ankle::<f64>(&r, &p));
+            }
         }
+        let per_target = !matches!(t, PoseIn::Checked(_));
         let checked;
         let t = match t {
             // SAFETY (both): `AVX2`: the caller is compiled with AVX2 and FMA.
@@ -363,7 +359,14 @@ impl LegIk {
             }
             PoseIn::Checked(t) => t,
         };
-        self.front_failures(self.front_args::<f64>(&t.r, &t.p))
+        match (&self.axes, per_target) {
+            // (the portable build's per-target solves: the same axis moves, on the checked pose)
+            (Some(ax), true) => {
+                let (r, p) = ax.apply(&t.r, &t.p);
+                self.front_failures(self.front_args_ankle::<f64>(&r, &p))
+            }
+            _ => self.front_failures(self.front_args::<f64>(&t.r, &t.p)),
+        }
     }
 
     /// The failures of a front part `a` in the order they are reported, else `a` and the kept branches.

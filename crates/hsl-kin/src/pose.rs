@@ -154,9 +154,7 @@ impl RawPose {
             larger(t[4], t[5]),
         );
         let terms = ((t[0] + t[1]) + (t[2] + t[3])) + (t[4] + t[5]);
-        // x * 0 is 0 for finite x, NaN for an infinite or NaN one
-        let p_finite = (p[0] * 0.0 + p[1] * 0.0) + p[2] * 0.0 == 0.0;
-        !terms.is_nan() & (dev <= ROTATION_TOLERANCE) & (det > 0.0) & p_finite
+        !terms.is_nan() & (dev <= ROTATION_TOLERANCE) & (det > 0.0) & finite3(p)
     }
 
     #[inline(always)]
@@ -220,7 +218,7 @@ pub(crate) mod rigid_avx2 {
     #[inline(always)]
     pub fn translation_finite(t: &IsometryMatrix3<f64>) -> bool {
         let v = &t.translation.vector;
-        (v.x * 0.0 + v.y * 0.0) + v.z * 0.0 == 0.0
+        super::finite3(&[v.x, v.y, v.z])
     }
 
     /// The rotation rows of `t`, one per register (lane 3 unused).
@@ -331,6 +329,13 @@ pub(crate) mod rigid_avx2 {
             ok & (det > 0.0)
         }
     }
+}
+
+/// Whether the 3 entries are finite, in one branch-free pass: x * 0 is 0 for finite x, NaN for an infinite or
+/// NaN one.
+#[inline(always)]
+fn finite3(p: &[f64; 3]) -> bool {
+    (p[0] * 0.0 + p[1] * 0.0) + p[2] * 0.0 == 0.0
 }
 
 /// The raw form of an isometry (no checks).
