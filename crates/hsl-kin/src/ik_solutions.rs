@@ -240,8 +240,14 @@ pub(crate) fn lanes_from_theta<const B: usize, const L: usize>(
         // most one step
         for l in 0..L {
             let x = lanes.sign[l] * (theta[l] - lanes.offset[l]);
-            let v = if x > PI { x - TAU } else { x };
-            q[l] = if v <= -PI { v + TAU } else { v };
+            // (x - 2 pi > -pi when x > pi: the two tests are exclusive)
+            q[l] = if x > PI {
+                x - TAU
+            } else if x <= -PI {
+                x + TAU
+            } else {
+                x
+            };
         }
     } else {
         for l in 0..L {
@@ -576,8 +582,10 @@ pub(crate) fn convert_branch_lanes<T: BranchVec, const K: usize>(
             let l = 8 * j + g * T::LANES;
             let x = T::load(&lanes.sign[l..]) * (theta[j][g] - T::load(&lanes.offset[l..]));
             let mut v = if lanes.short_wrap {
-                let v = T::select(x.gt(c(PI)), x - c(TAU), x);
-                T::select(v.le(c(-PI)), v + c(TAU), v)
+                // (x within (-3 pi, 3 pi): x - 2 pi > -pi when x > pi, so both tests can be made on x)
+                let (down, up) = (x.gt(c(PI)), x.le(c(-PI)));
+                let step = T::select(down, c(-TAU), c(TAU));
+                T::select(down | up, x + step, x)
             } else {
                 let mut v = T::select(x.gt(c(PI)), x - c(TAU), x);
                 v = T::select(v.gt(c(PI)), v - c(TAU), v);
@@ -596,9 +604,8 @@ pub(crate) fn convert_branch_lanes<T: BranchVec, const K: usize>(
             // or NaN, so the two differ at most in the sign of a zero, and neither a zero nor a NaN is > the
             // violation below
             let e = (lower - v).max_sel(v - upper);
-            let gt = e.gt(viol[g]);
-            viol[g] = T::select(gt, e, viol[g]);
-            worst[g] = T::select(gt, c(worst_codes[j]), worst[g]);
+            worst[g] = T::select(e.gt(viol[g]), c(worst_codes[j]), worst[g]);
+            viol[g] = e.max_sel(viol[g]);
         }
     }
     (q, viol, worst)

@@ -46,6 +46,9 @@ enum PoseIn<'a> {
 type LegLanes = BranchLanes<48, 8>;
 use crate::structure::{check_half_pi, check_zero, inverse_raw};
 
+#[cfg(target_arch = "x86_64")]
+mod front_avx2;
+
 /// Targets farther than the leg length by more than this are unreachable; closer ones are clamped [m].
 pub const REACH_TOLERANCE: f64 = 1e-10;
 /// The reach tolerance of the f32 batch kernel ([`LegIk::solve_batch_flat_f32`]), which resolves the hip-ankle
@@ -203,7 +206,10 @@ impl LegIk {
                 return unsafe { self.solve_avx2(t, err) };
             }
         }
-        self.solve_impl::<false, E>(t, err, |a, keep| self.finish_portable(a, keep))
+        match self.front_checked(t) {
+            Ok((a, keep)) => Ok(self.finish_portable(&a, keep)),
+            Err(e) => Err(err(e)),
+        }
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -214,12 +220,20 @@ impl LegIk {
         err: impl FnOnce(RawFail) -> E,
     ) -> Result<LegSolutions, E> {
         use crate::real::avx512::F8;
-        self.solve_impl::<true, E>(t, err, |a, keep| {
-            let ang = crate::fast_math::atan2_1div(F8::load(&a.ys), F8::load(&a.xs));
-            let mut ang8 = [0.0; 8];
-            ang.store(&mut ang8);
-            self.finish_f8(&ang8, keep)
-        })
+        use std::arch::x86_64::*;
+        // SAFETY: AVX2 and FMA (this function's features).
+        match unsafe { self.front_checked_avx2(t) } {
+            Ok((a, keep)) => {
+                let join = |v: [__m256d; 2]| {
+                    F8(_mm512_insertf64x4::<1>(_mm512_castpd256_pd512(v[0]), v[1]))
+                };
+                let ang = crate::fast_math::atan2_1div(join(a.ys), join(a.xs));
+                let mut ang8 = [0.0; 8];
+                ang.store(&mut ang8);
+                Ok(self.finish_f8(&ang8, keep))
+            }
+            Err(e) => Err(err(e)),
+        }
     }
 
     /// The AVX-512 build's branch stage: the kept branches (bits of `keep`) from the 8 atan2 results `ang8`.
@@ -251,14 +265,18 @@ impl LegIk {
         err: impl FnOnce(RawFail) -> E,
     ) -> Result<LegSolutions, E> {
         use crate::real::avx2::F4;
-        self.solve_impl::<true, E>(t, err, |a, keep| {
-            let lo = crate::fast_math::atan2_1div(F4::load(&a.ys), F4::load(&a.xs));
-            let hi = crate::fast_math::atan2_1div(F4::load(&a.ys[4..]), F4::load(&a.xs[4..]));
-            let mut ang8 = [0.0; 8];
-            lo.store(&mut ang8);
-            hi.store(&mut ang8[4..]);
-            self.finish_f4(&ang8, keep)
-        })
+        // SAFETY: AVX2 and FMA (this function's features).
+        match unsafe { self.front_checked_avx2(t) } {
+            Ok((a, keep)) => {
+                let lo = crate::fast_math::atan2_1div(F4(a.ys[0]), F4(a.xs[0]));
+                let hi = crate::fast_math::atan2_1div(F4(a.ys[1]), F4(a.xs[1]));
+                let mut ang8 = [0.0; 8];
+                lo.store(&mut ang8);
+                hi.store(&mut ang8[4..]);
+                Ok(self.finish_f4(&ang8, keep))
+            }
+            Err(e) => Err(err(e)),
+        }
     }
 
     /// The portable build's branch stage (the reference the SIMD builds match bit for bit): the 8 atan2 one by
@@ -298,107 +316,107 @@ impl LegIk {
         lanes.solutions()
     }
 
-    /// The solve on `f64` up to the eight atan2 and its failures in the order they are reported (mapped by `err`),
-    /// then `finish(args, kept branches)`.
+    /// The portable build's input check (unless already done), [`LegIk::front_args`] on `f64` and the failures,
+    /// in the order they are reported: the atan2 arguments and the kept branches (bit b: branch b exists).
     #[inline(always)]
-    fn solve_impl<const AVX2: bool, E>(
-        &self,
-        t: PoseIn<'_>,
-        err: impl FnOnce(RawFail) -> E,
-        finish: impl FnOnce(&LegArgs<f64>, u8) -> LegSolutions,
-    ) -> Result<LegSolutions, E> {
-        match self.front_checked::<AVX2>(t) {
-            Ok((a, keep)) => Ok(finish(&a, keep)),
-            Err(e) => Err(err(e)),
-        }
+    fn front_checked(&self, t: PoseIn<'_>) -> Result<(LegArgs<f64>, u8), RawFail> {
+        let checked;
+        let (t, per_target) = match t {
+            PoseIn::Iso(t) => {
+                checked = RawPose::from_iso(t)?;
+                (&checked, true)
+            }
+            PoseIn::RowMajor(m) => {
+                checked = RawPose::from_rowmajor(m)?;
+                (&checked, true)
+            }
+            PoseIn::Checked(t) => (t, false),
+        };
+        let a = match (&self.axes, per_target) {
+            // (the per-target solves of an axis-aligned leg: the axis moves, as the SIMD builds make them)
+            (Some(ax), true) => {
+                let (r, p) = ax.apply(&t.r, &t.p);
+                self.front_args_ankle::<f64>(&r, &p)
+            }
+            _ => self.front_args::<f64>(&t.r, &t.p),
+        };
+        let keep = self.failures(&a.flags())?;
+        Ok((a, keep))
     }
 
-    /// The input check (unless already done), [`LegIk::front_args`] on `f64` and the failures, in the order they
-    /// are reported; the atan2 arguments and the kept branches (bit b: branch b exists). `AVX2`: the caller is
-    /// compiled with AVX2 and FMA (then the isometry check runs in its registers).
+    /// [`LegIk::front_checked`] in the SIMD builds, bit for bit: the per-target solves of an axis-aligned leg
+    /// check the target, move its axes and evaluate the closed form in AVX2 registers (`front_avx2`); any other
+    /// leg's, and the already-checked per-row solves, check in registers and take the general product.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA (the caller is compiled with them).
+    #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn front_checked<const AVX2: bool>(
+    unsafe fn front_checked_avx2(
         &self,
         t: PoseIn<'_>,
-    ) -> Result<(LegArgs<f64>, u8), RawFail> {
-        // the per-target solves of an axis-aligned leg, in the SIMD builds: the check and the axis moves in
-        // registers
-        #[cfg(target_arch = "x86_64")]
-        if let (true, Some(ax)) = (AVX2, &self.axes) {
-            // SAFETY (both): `AVX2`: the caller is compiled with AVX2 and FMA.
+    ) -> Result<(front_avx2::VecArgs, u8), RawFail> {
+        if let Some(ax) = &self.axes {
+            // SAFETY (all): AVX2 and FMA (the caller's contract).
             let ankle = match t {
                 PoseIn::Iso(t) => Some(unsafe { ax.ankle_from_iso_avx2(t) }?),
                 PoseIn::RowMajor(m) => Some(unsafe { ax.ankle_from_rowmajor_avx2(m) }?),
                 PoseIn::Checked(_) => None,
             };
-            if let Some((r, p)) = ankle {
-                return self.front_failures(self.front_args_ankle::<f64>(&r, &p));
+            if let Some((rows, p)) = ankle {
+                let (a, flags) = unsafe { front_avx2::front(self, rows, p) };
+                return Ok((a, self.failures(&flags)?));
             }
         }
-        let per_target = !matches!(t, PoseIn::Checked(_));
         let checked;
         let t = match t {
-            // SAFETY (both): `AVX2`: the caller is compiled with AVX2 and FMA.
-            #[cfg(target_arch = "x86_64")]
-            PoseIn::Iso(t) if AVX2 => {
+            // SAFETY (both): AVX2 and FMA (the caller's contract).
+            PoseIn::Iso(t) => {
                 checked = unsafe { RawPose::from_iso_avx2(t) }?;
                 &checked
             }
-            #[cfg(target_arch = "x86_64")]
-            PoseIn::RowMajor(m) if AVX2 => {
-                checked = unsafe { RawPose::from_rowmajor_avx2(m) }?;
-                &checked
-            }
-            PoseIn::Iso(t) => {
-                checked = RawPose::from_iso(t)?;
-                &checked
-            }
             PoseIn::RowMajor(m) => {
-                checked = RawPose::from_rowmajor(m)?;
+                checked = unsafe { RawPose::from_rowmajor_avx2(m) }?;
                 &checked
             }
             PoseIn::Checked(t) => t,
         };
-        match (&self.axes, per_target) {
-            // (the portable build's per-target solves: the same axis moves, on the checked pose)
-            (Some(ax), true) => {
-                let (r, p) = ax.apply(&t.r, &t.p);
-                self.front_failures(self.front_args_ankle::<f64>(&r, &p))
-            }
-            _ => self.front_failures(self.front_args::<f64>(&t.r, &t.p)),
-        }
+        let a = self.front_args::<f64>(&t.r, &t.p);
+        let keep = self.failures(&a.flags())?;
+        // SAFETY: AVX (the caller's contract).
+        Ok((unsafe { front_avx2::VecArgs::of(&a) }, keep))
     }
 
-    /// The failures of a front part `a` in the order they are reported, else `a` and the kept branches.
+    /// The failures of a solve with flags `f` in the order they are reported, else the kept branches.
     #[inline(always)]
-    fn front_failures(&self, a: LegArgs<f64>) -> Result<(LegArgs<f64>, u8), RawFail> {
-        if a.overflow {
+    fn failures(&self, f: &LegFlags) -> Result<u8, RawFail> {
+        if f.overflow {
             return Err(OVERFLOW);
         }
-        if a.far {
+        if f.far {
             return Err(RawFail::Unreachable {
                 which: "hip-ankle distance > thigh + tibia",
-                by: a.d2.sqrt() - self.sum,
+                by: f.d2.sqrt() - self.sum,
             });
         }
-        if a.near {
+        if f.near {
             return Err(RawFail::Unreachable {
                 which: "hip-ankle distance < |thigh - tibia|",
-                by: self.diff - a.d2.sqrt(),
+                by: self.diff - f.d2.sqrt(),
             });
         }
-        if a.singular {
+        if f.singular {
             return Err(RawFail::Singular(
                 "hip centre on the ankle roll axis: ankle roll undetermined",
             ));
         }
-        let keep = leg_keep_bits(a.valid);
+        let keep = leg_keep_bits(f.valid);
         if keep == 0 {
             return Err(RawFail::Singular(
                 "hip roll at +-90 deg: hip yaw and hip pitch axes aligned",
             ));
         }
-        Ok((a, keep))
+        Ok(keep)
     }
 
     /// The within-limits branch nearest `q_ref` [rad], or `OutsideLimits` naming the worst joint of the
@@ -759,6 +777,7 @@ impl LegIk {
 
     /// [`LegIk::front_args`] from `m = base_from_chest * chest_from_sole * tool_inv` (rotation rows `r`,
     /// translation `p`): the chest-frame target expressed as the ankle roll frame in the chain base.
+    /// (`front_avx2::front` evaluates the same operations in AVX2 registers, bit for bit.)
     #[inline(always)]
     fn front_args_ankle<T: Real>(&self, r: &[[T; 3]; 3], p: &[T; 3]) -> LegArgs<T> {
         let c = T::splat;
@@ -767,64 +786,36 @@ impl LegIk {
         let hy = -(r[0][1] * p[0] + r[1][1] * p[1] + r[2][1] * p[2]);
         let hz = -(r[0][2] * p[0] + r[1][2] * p[1] + r[2][2] * p[2]);
         let d2 = hx * hx + hy * hy + hz * hz;
-        // NaN from an overflowed product, or an infinite square
-        let overflow = d2.is_nan() | d2.gt(c(f64::MAX));
-        // (f32 lanes resolve the distance only to ~1e-7 m: their band is wider, else a straight leg, the
-        // standing pose, would come out unreachable about half the time)
-        let (far2, near2) = if T::REDUCED {
-            (self.far2_f32, self.near2_f32)
-        } else {
-            (self.far2, self.near2)
-        };
-        let far = d2.gt(c(far2));
-        let near = d2.lt(c(near2));
         let rho2 = hx * hx + hy * hy;
-        let singular = rho2.lt(c(SINGULAR_TOLERANCE * SINGULAR_TOLERANCE));
-        // Knee, law of cosines with the squared distance clamped into the reachable band (the reach tolerance):
-        // sin and cos of the thigh-tibia angle from (l1 + l2)^2 - d^2 and d^2 - (l1 - l2)^2, whose sum is the
-        // constant 4 l1 l2.
-        let d2c = d2.max_sel(c(self.diff2)).min_sel(c(self.sum2));
-        let aa = c(self.sum2) - d2c;
-        let bb = d2c - c(self.diff2);
-        let sphi = c(2.0 * self.inv_4l1l2) * (aa * bb).sqrt();
-        let cphi = (bb - aa) * c(self.inv_4l1l2);
-        let (s4p, c4) = if self.a4 * self.a5 > 0.0 {
-            (sphi, cphi)
-        } else {
-            (sphi, -cphi)
-        };
-        // Ankle roll, two branches differing by pi: cos/sin of branch a.
-        let rho = rho2.sqrt();
-        let inv_rho = c(1.0) / rho;
-        let (c6a, s6a) = (hx * inv_rho, -hy * inv_rho);
-        let h5y = -c(self.s6) * hz;
+        let [overflow, far, near, singular] = self.reach_flags(d2, rho2);
+        let (s4p, c4) = self.knee_sin_cos(d2);
+        let k = self.hip_scales(hx, hy, hz, rho2, c4);
         let (s2, s3, s6) = (c(self.s2), c(self.s3), c(self.s6));
-        // The hip yaw and roll axes (third column of R03) do not depend on the knee sign.
-        let q2 = [s6 * s6a, s6 * c6a, c(0.0)];
-        let n02 = dot(&r[0], &q2);
-        let n12 = dot(&r[1], &q2);
-        let n22 = dot(&r[2], &q2);
+        // The hip yaw and roll axes (third column of R03, times rho) do not depend on the knee sign.
+        let q2 = [-(s6 * hy), s6 * hx];
+        let n02 = r[0][0] * q2[0] + r[0][1] * q2[1];
+        let n12 = r[1][0] * q2[0] + r[1][1] * q2[1];
+        let n22 = r[2][0] * q2[0] + r[2][1] * q2[1];
         let sn2 = n02 * n02 + n12 * n12;
         let sn = sn2.sqrt();
-        let hip_ok = sn2.ge(c(SINGULAR_TOLERANCE * SINGULAR_TOLERANCE));
-        let wx = -c(self.a4) * c4 - c(self.a5);
-        // The hip pitch arguments scale with |(cr, dt)| (about d^2 >= rho^2); 1 / rho^2 keeps them within the
-        // range of the one-division atan2 (the angle does not depend on the scale).
-        let k2 = inv_rho * inv_rho;
-        // Per knee sign: the ankle pitch and hip pitch atan2 arguments, and whether the solve is regular.
+        let hip_ok = self.hip_regular(sn2, rho2);
+        // Per knee sign: the ankle pitch and hip pitch atan2 arguments, and whether the solve is regular. The hip
+        // pitch arguments scale with |(cr, dt)| / rho (|(cr, dt)| is about d^2 >= rho^2), within the range of the
+        // one-division atan2.
         macro_rules! knee {
             ($ks:expr) => {{
             let s4 = c($ks) * s4p;
             let wy = c(self.a4) * s4;
             // the planar ankle pitch: the hip in frame 5 against the thigh-tibia triangle (unnormalised)
-            let cr = rho * wy - h5y * wx;
-            let dt = rho * wx + h5y * wy;
+            let cr = k.rho * wy - k.h5y_wx;
+            let dt = k.rho_wx + k.h5y * wy;
             let ok = (cr * cr + dt * dt).ge(c(1e-36));
             // cos and sin of knee + ankle pitch, times |(cr, dt)|
-            let c45 = (c4 * dt - s4 * cr) * k2;
-            let s45 = (s4 * dt + c4 * cr) * k2;
-            let q0 = [c45 * c6a, -c45 * s6a, s6 * s45];
-            let q1 = [s45 * c6a, -s45 * s6a, -s6 * c45];
+            let c45 = c4 * dt - s4 * cr;
+            let s45 = s4 * dt + c4 * cr;
+            // the first two columns of R03, times rho |(cr, dt)| / rho^2
+            let q0 = [c45 * k.hxk, c45 * k.hyk, s45 * k.s6rk];
+            let q1 = [s45 * k.hxk, s45 * k.hyk, c45 * -k.s6rk];
             let n20 = dot(&r[2], &q0);
             let n21 = dot(&r[2], &q1);
             (cr, dt, -s2 * n21, s2 * n20, ok)
@@ -848,6 +839,88 @@ impl LegIk {
             d2,
         }
     }
+
+    /// The failures a target's squared hip-ankle distance `d2` and squared distance from the ankle roll axis
+    /// `rho2` show: overflow (NaN from an overflowed product, or an infinite square), too far, too near, the
+    /// ankle roll undetermined.
+    #[inline(always)]
+    fn reach_flags<T: Real>(&self, d2: T, rho2: T) -> [T::Mask; 4] {
+        let c = T::splat;
+        // (f32 lanes resolve the distance only to ~1e-7 m: their band is wider, else a straight leg, the
+        // standing pose, would come out unreachable about half the time)
+        let (far2, near2) = if T::REDUCED {
+            (self.far2_f32, self.near2_f32)
+        } else {
+            (self.far2, self.near2)
+        };
+        [
+            d2.is_nan() | d2.gt(c(f64::MAX)),
+            d2.gt(c(far2)),
+            d2.lt(c(near2)),
+            rho2.lt(c(SINGULAR_TOLERANCE * SINGULAR_TOLERANCE)),
+        ]
+    }
+
+    /// The knee, by the law of cosines with `d2` clamped into the reachable band (the reach tolerance): sin and
+    /// cos of its D-H angle (knee-plus branch), from (l1 + l2)^2 - d^2 and d^2 - (l1 - l2)^2, whose sum is the
+    /// constant 4 l1 l2.
+    #[inline(always)]
+    fn knee_sin_cos<T: Real>(&self, d2: T) -> (T, T) {
+        let c = T::splat;
+        let d2c = d2.max_sel(c(self.diff2)).min_sel(c(self.sum2));
+        let aa = c(self.sum2) - d2c;
+        let bb = d2c - c(self.diff2);
+        let sphi = c(2.0 * self.inv_4l1l2) * (aa * bb).sqrt();
+        let cphi = (bb - aa) * c(self.inv_4l1l2);
+        if self.a4 * self.a5 > 0.0 {
+            (sphi, cphi)
+        } else {
+            (sphi, -cphi)
+        }
+    }
+
+    /// The factors of the ankle and hip pitch arguments from the hip centre `(hx, hy, hz)` (`rho2 = hx^2 +
+    /// hy^2`) and the knee's cosine `c4`. The ankle roll's (cos, sin) is (hx, -hy) / rho: the hip axes are formed
+    /// from (hx, -hy) itself and scaled by 1 / rho^2, not from the unit vector, so that no division waits for
+    /// the square root (each atan2 takes its two arguments at one scale, and the angle does not depend on it).
+    #[inline(always)]
+    fn hip_scales<T: Real>(&self, hx: T, hy: T, hz: T, rho2: T, c4: T) -> HipScales<T> {
+        let c = T::splat;
+        let rho = rho2.sqrt();
+        let k = c(1.0) / rho2;
+        let h5y = -c(self.s6) * hz;
+        let wx = -c(self.a4) * c4 - c(self.a5);
+        HipScales {
+            rho,
+            hxk: hx * k,
+            hyk: hy * k,
+            s6rk: c(self.s6) * (rho * k),
+            h5y,
+            h5y_wx: h5y * wx,
+            rho_wx: rho * wx,
+        }
+    }
+
+    /// Whether hip roll is off +-90 deg (`sn2` the squared sine times rho^2), else hip yaw and pitch align.
+    #[inline(always)]
+    fn hip_regular<T: Real>(&self, sn2: T, rho2: T) -> T::Mask {
+        sn2.ge(T::splat(SINGULAR_TOLERANCE * SINGULAR_TOLERANCE) * rho2)
+    }
+}
+
+/// The knee-independent factors of a leg solve's ankle and hip pitch arguments ([`LegIk::hip_scales`]).
+#[derive(Clone, Copy)]
+struct HipScales<T> {
+    /// The hip's distance from the ankle roll axis [m].
+    rho: T,
+    /// hx / rho^2, hy / rho^2 [1/m], s6 / rho (as rho / rho^2) [1/m].
+    hxk: T,
+    hyk: T,
+    s6rk: T,
+    /// The hip's y in frame 5 [m], times wx [m^2]; rho wx [m^2].
+    h5y: T,
+    h5y_wx: T,
+    rho_wx: T,
 }
 
 /// `m = base_from_chest * x * tool_inv` as moves of x's entries, when the base is a pure translation and the
@@ -915,8 +988,9 @@ impl AnkleAxes {
         })
     }
 
-    /// The input check of `t` ([`RawPose::from_iso`]'s verdict) and m, in AVX2 registers: the rows permuted
-    /// and their signs flipped (`x * -1` is `-x` exactly), the translation as in [`AnkleAxes::apply`].
+    /// The input check of `t` ([`RawPose::from_iso`]'s verdict) and m, in AVX2 registers: its rotation rows
+    /// (the target's rows permuted and their signs flipped, `x * -1` being `-x` exactly; lane 3 any finite
+    /// value) and its translation as in [`AnkleAxes::apply`], each entry in every lane.
     ///
     /// # Safety
     /// The CPU must support AVX2 and FMA (the caller is compiled with them).
@@ -925,7 +999,7 @@ impl AnkleAxes {
     unsafe fn ankle_from_iso_avx2(
         &self,
         t: &IsometryMatrix3<f64>,
-    ) -> Result<([[f64; 3]; 3], [f64; 3]), crate::pose::InputError> {
+    ) -> Result<AnkleLanes, crate::pose::InputError> {
         use crate::pose::rigid_avx2;
         // SAFETY (both): AVX2 (the caller's contract).
         let rows = unsafe { rigid_avx2::iso_rows(t) };
@@ -936,8 +1010,13 @@ impl AnkleAxes {
         }
         let x = t.rotation.matrix();
         let v = &t.translation.vector;
-        let p = std::array::from_fn(|i| x[(i, self.axis)] * self.along + (v[i] + self.base[i]));
-        // SAFETY: AVX2 (the caller's contract).
+        // SAFETY (both): AVX2 (the caller's contract).
+        let p = unsafe {
+            self.translation_lanes(
+                [&x[(0, self.axis)], &x[(1, self.axis)], &x[(2, self.axis)]],
+                [&v.x, &v.y, &v.z],
+            )
+        };
         Ok((unsafe { self.rotate_rows_avx2(rows) }, p))
     }
 
@@ -950,42 +1029,48 @@ impl AnkleAxes {
     unsafe fn ankle_from_rowmajor_avx2(
         &self,
         m: &[f64; 16],
-    ) -> Result<([[f64; 3]; 3], [f64; 3]), crate::pose::InputError> {
+    ) -> Result<AnkleLanes, crate::pose::InputError> {
         use crate::pose::rigid_avx2;
         // SAFETY (both): AVX2 (the caller's contract).
         let rows = unsafe { rigid_avx2::rowmajor_rows(m) };
         if !unsafe { rigid_avx2::rowmajor_rows_ok(rows) } {
             RawPose::from_rowmajor_cold(m)?;
         }
-        let p = std::array::from_fn(|i| {
-            m[4 * i + self.axis] * self.along + (m[4 * i + 3] + self.base[i])
-        });
-        // SAFETY: AVX2 (the caller's contract).
+        // SAFETY (both): AVX2 (the caller's contract).
+        let p = unsafe {
+            self.translation_lanes(
+                [&m[self.axis], &m[4 + self.axis], &m[8 + self.axis]],
+                [&m[3], &m[7], &m[11]],
+            )
+        };
         Ok((
             unsafe { self.rotate_rows_avx2([rows[0], rows[1], rows[2]]) },
             p,
         ))
     }
 
-    /// The rotation of m from the target's rotation rows (lanes 0..3 of each register).
+    /// The rotation rows of m from the target's rotation rows (lanes 0..3 of each register).
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn rotate_rows_avx2(&self, rows: [std::arch::x86_64::__m256d; 3]) -> [[f64; 3]; 3] {
+    unsafe fn rotate_rows_avx2(
+        &self,
+        rows: [std::arch::x86_64::__m256d; 3],
+    ) -> [std::arch::x86_64::__m256d; 3] {
         use std::arch::x86_64::*;
-        let mut r = [[0.0; 4]; 3];
         // SAFETY: AVX2; the index and sign vectors hold 8 i32 and 4 f64.
         unsafe {
             let idx = _mm256_loadu_si256(self.perm32.as_ptr().cast());
             let flip = _mm256_loadu_pd(self.flip.as_ptr());
-            for (o, row) in r.iter_mut().zip(rows) {
-                let m = _mm256_permutevar8x32_ps(_mm256_castpd_ps(row), idx);
-                _mm256_storeu_pd(o.as_mut_ptr(), _mm256_xor_pd(_mm256_castps_pd(m), flip));
+            let mut out = rows;
+            for o in &mut out {
+                let m = _mm256_permutevar8x32_ps(_mm256_castpd_ps(*o), idx);
+                *o = _mm256_xor_pd(_mm256_castps_pd(m), flip);
             }
+            out
         }
-        r.map(|row| [row[0], row[1], row[2]])
     }
 
     /// m from the target's rotation rows `x` and translation `x_p`.
@@ -999,6 +1084,13 @@ impl AnkleAxes {
         (r, p)
     }
 }
+
+/// m's rotation rows and its translation entries in every lane (AVX2 registers), from [`AnkleAxes`].
+#[cfg(target_arch = "x86_64")]
+type AnkleLanes = (
+    [std::arch::x86_64::__m256d; 3],
+    [std::arch::x86_64::__m256d; 3],
+);
 
 /// `u . v`.
 #[inline(always)]
@@ -1019,6 +1111,31 @@ pub(crate) struct LegArgs<T: Real> {
     pub near: T::Mask,
     pub singular: T::Mask,
     pub d2: T,
+}
+
+impl LegArgs<f64> {
+    /// The failure flags.
+    #[inline(always)]
+    fn flags(&self) -> LegFlags {
+        LegFlags {
+            valid: self.valid,
+            overflow: self.overflow,
+            far: self.far,
+            near: self.near,
+            singular: self.singular,
+            d2: self.d2,
+        }
+    }
+}
+
+/// The failure flags of one solve, as in [`LegArgs`].
+struct LegFlags {
+    valid: [bool; 2],
+    overflow: bool,
+    far: bool,
+    near: bool,
+    singular: bool,
+    d2: f64,
 }
 
 /// The closed form of a leg solve up to its angles (see [`LegIk::front`]).

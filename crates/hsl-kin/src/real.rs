@@ -517,6 +517,16 @@ pub(crate) mod avx2 {
         fn select(m: M4, a: F4, b: F4) -> F4 {
             unsafe { F4(_mm256_blendv_pd(b.0, a.0, m.0)) }
         }
+        /// `vmaxpd`: `self > o ? self : o` per lane, the default's value (and `o` on NaN or equal zeros).
+        #[inline(always)]
+        fn max_sel(self, o: F4) -> F4 {
+            unsafe { F4(_mm256_max_pd(self.0, o.0)) }
+        }
+        /// `vminpd`: `self < o ? self : o` per lane, the default's value.
+        #[inline(always)]
+        fn min_sel(self, o: F4) -> F4 {
+            unsafe { F4(_mm256_min_pd(self.0, o.0)) }
+        }
     }
 
     /// The 4x4 transpose of rows `a, b, c, d`.
@@ -792,6 +802,16 @@ pub(crate) mod avx512 {
             // lanes of the second operand where the mask bit is set
             unsafe { F8(_mm512_mask_blend_pd(m.0, b.0, a.0)) }
         }
+        /// `vmaxpd`: `self > o ? self : o` per lane, the default's value (and `o` on NaN or equal zeros).
+        #[inline(always)]
+        fn max_sel(self, o: F8) -> F8 {
+            unsafe { F8(_mm512_max_pd(self.0, o.0)) }
+        }
+        /// `vminpd`: `self < o ? self : o` per lane, the default's value.
+        #[inline(always)]
+        fn min_sel(self, o: F8) -> F8 {
+            unsafe { F8(_mm512_min_pd(self.0, o.0)) }
+        }
     }
 
     impl F8 {
@@ -980,6 +1000,14 @@ pub(crate) mod avx512 {
         #[inline(always)]
         fn select(m: M8x2, a: F8x2, b: F8x2) -> F8x2 {
             F8x2(F8::select(m.0, a.0, b.0), F8::select(m.1, a.1, b.1))
+        }
+        #[inline(always)]
+        fn max_sel(self, o: F8x2) -> F8x2 {
+            F8x2(self.0.max_sel(o.0), self.1.max_sel(o.1))
+        }
+        #[inline(always)]
+        fn min_sel(self, o: F8x2) -> F8x2 {
+            F8x2(self.0.min_sel(o.0), self.1.min_sel(o.1))
         }
     }
 
