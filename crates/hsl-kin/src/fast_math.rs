@@ -109,13 +109,52 @@ pub(crate) fn atan2_1div<T: Real>(y: T, x: T) -> T {
     let q = q.mul_add(n2, c(Q2) * d6);
     let q = q.mul_add(n2, c(Q3) * d8);
     let q = q.mul_add(n2, c(Q4) * (d8 * d2));
-    let t = num / (den * q);
-    let mut r = (t * n2).mul_add(p, t * q);
-    r = r + T::select(big, c(FRAC_PI_4 + 0.5 * MOREBITS), c(0.0));
-    r = T::select(swap, c(FRAC_PI_2) - r + c(MOREBITS), r);
-    r = T::select(x.lt(c(0.0)), c(PI) - r, r);
-    r.copysign(y)
+    // atan(num / den) = num (n2 P + Q) / (den Q)
+    let r = (num * n2.mul_add(p, q)) / (den * q);
+    // |atan2(y, x)| = base + sgn r: base the multiple of pi/4 the reduction took off (as a sum of two doubles,
+    // picked while the rational is evaluated), sgn = -1 where exactly one of `swap` and x < 0 mirrored it
+    let neg = x.lt(c(0.0));
+    let hi: T = pick_base(swap, big, neg, [0.0, FRAC_PI_4, FRAC_PI_2, PI3_4_HI, PI]);
+    let lo: T = pick_base(
+        swap,
+        big,
+        neg,
+        [0.0, PI_4_LO, 2.0 * PI_4_LO, PI3_4_LO, 4.0 * PI_4_LO],
+    );
+    let sgn = T::select(
+        swap,
+        T::select(neg, c(1.0), c(-1.0)),
+        T::select(neg, c(-1.0), c(1.0)),
+    );
+    (hi + r.mul_add(sgn, lo)).copysign(y)
 }
+
+/// The one of `k = [0, pi/4, pi/2, 3 pi/4, pi]` (or their rounding errors) [`atan2_1div`] adds for its reduction
+/// `swap`, `big` and x < 0 (`neg`).
+#[inline(always)]
+fn pick_base<T: Real>(swap: T::Mask, big: T::Mask, neg: T::Mask, k: [f64; 5]) -> T {
+    let [zero, quarter, half, three, whole] = [
+        T::splat(k[0]),
+        T::splat(k[1]),
+        T::splat(k[2]),
+        T::splat(k[3]),
+        T::splat(k[4]),
+    ];
+    T::select(
+        swap,
+        T::select(big, T::select(neg, three, quarter), half),
+        T::select(
+            neg,
+            T::select(big, three, whole),
+            T::select(big, quarter, zero),
+        ),
+    )
+}
+
+/// pi/4 - FRAC_PI_4; the f64 nearest 3 pi / 4 and its rounding error.
+const PI_4_LO: f64 = 3.061616997868383e-17;
+const PI3_4_HI: f64 = 2.356194490192345;
+const PI3_4_LO: f64 = 9.184850993605148e-17;
 
 /// [`atan2_1div`] over fixed-size arrays (for scalars, a loop the compiler vectorises).
 #[inline(always)]
