@@ -11,8 +11,10 @@
 //! (θ1, θ2, θ3) and (θ1 + π, −θ2, θ3 + π); its yaw and roll come from the third column of R03, which does not
 //! depend on the knee sign. Flipping the ankle roll by π together with the knee sign reflects the ankle
 //! triangle, which gives that branch's ankle pitch and hip angles by arithmetic from the other knee sign's:
-//! 8 atan2, 3 square roots and 1 division per solve of all 8 branches. Only atan2 arguments whose angle does
-//! not depend on their scale are left unnormalised.
+//! 8 atan2 and 3 square roots per solve of all 8 branches, no division before the atan2. Only atan2 arguments
+//! whose angle does not depend on their scale are left unnormalised; the ankle and hip pitch arguments are
+//! each one multiply-add in the knee's sine ([`LegIk::pitch_factors`]), so the knee's square root is the only
+//! one that the last atan2 arguments wait for.
 //!
 //! The closed form is written once, generic over [`Real`] ([`LegIk::front`]): the per-target solver runs it
 //! on `f64` up to its 8 atan2 ([`LegIk::front_args`]), which it then evaluates as one SIMD vector (the 8
@@ -781,15 +783,16 @@ impl LegIk {
     #[inline(always)]
     fn front_args_ankle<T: Real>(&self, r: &[[T; 3]; 3], p: &[T; 3]) -> LegArgs<T> {
         let c = T::splat;
-        // The hip centre in the ankle-roll frame 6, and its squared distance to the ankle.
+        // The hip centre in the ankle-roll frame 6, and the hip-ankle distance |p| (= |h| for a rotation, which
+        // the input check holds to its tolerance).
         let hx = -(r[0][0] * p[0] + r[1][0] * p[1] + r[2][0] * p[2]);
         let hy = -(r[0][1] * p[0] + r[1][1] * p[1] + r[2][1] * p[2]);
         let hz = -(r[0][2] * p[0] + r[1][2] * p[1] + r[2][2] * p[2]);
-        let d2 = hx * hx + hy * hy + hz * hz;
         let rho2 = hx * hx + hy * hy;
+        let d2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
         let [overflow, far, near, singular] = self.reach_flags(d2, rho2);
         let (s4p, c4) = self.knee_sin_cos(d2);
-        let k = self.hip_scales(hx, hy, hz, rho2, c4);
+        let rho = rho2.sqrt();
         let (s2, s3, s6) = (c(self.s2), c(self.s3), c(self.s6));
         // The hip yaw and roll axes (third column of R03, times rho) do not depend on the knee sign.
         let q2 = [-(s6 * hy), s6 * hx];
@@ -799,26 +802,22 @@ impl LegIk {
         let sn2 = n02 * n02 + n12 * n12;
         let sn = sn2.sqrt();
         let hip_ok = self.hip_regular(sn2, rho2);
-        // Per knee sign: the ankle pitch and hip pitch atan2 arguments, and whether the solve is regular. The hip
-        // pitch arguments scale with |(cr, dt)| / rho (|(cr, dt)| is about d^2 >= rho^2), within the range of the
-        // one-division atan2.
+        let f = self.pitch_factors(hz, rho, rho2, c4, r[2][0] * hx + r[2][1] * hy, s6 * r[2][2]);
+        // Per knee sign s4 = +-s4p: the ankle pitch and hip pitch atan2 arguments, each s4 * a + b, and whether
+        // the solve is regular.
         macro_rules! knee {
             ($ks:expr) => {{
-            let s4 = c($ks) * s4p;
-            let wy = c(self.a4) * s4;
-            // the planar ankle pitch: the hip in frame 5 against the thigh-tibia triangle (unnormalised)
-            let cr = k.rho * wy - k.h5y_wx;
-            let dt = k.rho_wx + k.h5y * wy;
-            let ok = (cr * cr + dt * dt).ge(c(1e-36));
-            // cos and sin of knee + ankle pitch, times |(cr, dt)|
-            let c45 = c4 * dt - s4 * cr;
-            let s45 = s4 * dt + c4 * cr;
-            // the first two columns of R03, times rho |(cr, dt)| / rho^2
-            let q0 = [c45 * k.hxk, c45 * k.hyk, s45 * k.s6rk];
-            let q1 = [s45 * k.hxk, s45 * k.hyk, c45 * -k.s6rk];
-            let n20 = dot(&r[2], &q0);
-            let n21 = dot(&r[2], &q1);
-            (cr, dt, -s2 * n21, s2 * n20, ok)
+                let s4 = c($ks) * s4p;
+                let cr = s4.mul_add(f.cr_s, f.cr_0);
+                let dt = s4.mul_add(f.dt_s, f.dt_0);
+                let ok = (cr * cr + dt * dt).ge(c(1e-36));
+                (
+                    cr,
+                    dt,
+                    s4.mul_add(f.py_s, f.py_0),
+                    s4.mul_add(f.px_s, f.px_0),
+                    ok,
+                )
             }};
         }
         let (cr0, dt0, py0, px0, ok0) = knee!(1.0);
@@ -879,25 +878,42 @@ impl LegIk {
         }
     }
 
-    /// The factors of the ankle and hip pitch arguments from the hip centre `(hx, hy, hz)` (`rho2 = hx^2 +
-    /// hy^2`) and the knee's cosine `c4`. The ankle roll's (cos, sin) is (hx, -hy) / rho: the hip axes are formed
-    /// from (hx, -hy) itself and scaled by 1 / rho^2, not from the unit vector, so that no division waits for
-    /// the square root (each atan2 takes its two arguments at one scale, and the angle does not depend on it).
+    /// The ankle and hip pitch atan2 arguments of a knee sine s4 are `s4 * a + b` (see [`PitchFactors`]): the
+    /// factors from the hip's `hz`, its distance `rho` from the ankle roll axis (`rho2 = rho^2`), the knee
+    /// cosine `c4`, `g = m[2][0] hx + m[2][1] hy` and `e2 = s6 m[2][2]`.
+    ///
+    /// The ankle pitch is the planar angle between the hip in frame 5, (rho, h5y) with h5y = -s6 hz, and the
+    /// thigh-tibia triangle (wx, wy) = (-a4 c4 - a5, a4 s4): cr = rho wy - h5y wx, dt = rho wx + h5y wy. The hip
+    /// pitch is atan2(-s2 n21, s2 n20) for the first two columns q0, q1 of R03: with (c45, s45) = (c4 dt - s4
+    /// cr, s4 dt + c4 cr) the knee-plus-ankle-pitch rotation (times |(cr, dt)|), and s4^2 + c4^2 = 1, they are
+    /// c45 = -rho u - a5 h5y s4 and s45 = h5y u - a5 rho s4 with u = a4 + a5 c4; then rho n20 = -u A2 - a5 s4 A1
+    /// and rho n21 = u A1 - a5 s4 A2, A1 = h5y g + e2 rho^2, A2 = rho (g - h5y e2). So no argument needs the
+    /// ankle roll's unit vector (no division) and each is one multiply-add after the knee's square root.
     #[inline(always)]
-    fn hip_scales<T: Real>(&self, hx: T, hy: T, hz: T, rho2: T, c4: T) -> HipScales<T> {
+    fn pitch_factors<T: Real>(
+        &self,
+        hz: T,
+        rho: T,
+        rho2: T,
+        c4: T,
+        g: T,
+        e2: T,
+    ) -> PitchFactors<T> {
         let c = T::splat;
-        let rho = rho2.sqrt();
-        let k = c(1.0) / rho2;
         let h5y = -c(self.s6) * hz;
         let wx = -c(self.a4) * c4 - c(self.a5);
-        HipScales {
-            rho,
-            hxk: hx * k,
-            hyk: hy * k,
-            s6rk: c(self.s6) * (rho * k),
-            h5y,
-            h5y_wx: h5y * wx,
-            rho_wx: rho * wx,
+        let u = c4.mul_add(c(self.a5), c(self.a4));
+        let a1 = h5y * g + e2 * rho2;
+        let a2 = rho * (g - h5y * e2);
+        PitchFactors {
+            cr_s: rho * c(self.a4),
+            cr_0: -(h5y * wx),
+            dt_s: h5y * c(self.a4),
+            dt_0: rho * wx,
+            py_s: c(self.s2 * self.a5) * a2,
+            py_0: c(-self.s2) * (u * a1),
+            px_s: c(-(self.s2 * self.a5)) * a1,
+            px_0: c(-self.s2) * (u * a2),
         }
     }
 
@@ -908,19 +924,18 @@ impl LegIk {
     }
 }
 
-/// The knee-independent factors of a leg solve's ankle and hip pitch arguments ([`LegIk::hip_scales`]).
+/// The ankle pitch (cr, dt) and hip pitch (py, px) atan2 arguments of a knee sine s4 are `s4 * x_s + x_0`
+/// ([`LegIk::pitch_factors`]).
 #[derive(Clone, Copy)]
-struct HipScales<T> {
-    /// The hip's distance from the ankle roll axis [m].
-    rho: T,
-    /// hx / rho^2, hy / rho^2 [1/m], s6 / rho (as rho / rho^2) [1/m].
-    hxk: T,
-    hyk: T,
-    s6rk: T,
-    /// The hip's y in frame 5 [m], times wx [m^2]; rho wx [m^2].
-    h5y: T,
-    h5y_wx: T,
-    rho_wx: T,
+struct PitchFactors<T> {
+    cr_s: T,
+    cr_0: T,
+    dt_s: T,
+    dt_0: T,
+    py_s: T,
+    py_0: T,
+    px_s: T,
+    px_0: T,
 }
 
 /// `m = base_from_chest * x * tool_inv` as moves of x's entries, when the base is a pure translation and the
@@ -1091,12 +1106,6 @@ type AnkleLanes = (
     [std::arch::x86_64::__m256d; 3],
     [std::arch::x86_64::__m256d; 3],
 );
-
-/// `u . v`.
-#[inline(always)]
-fn dot<T: Real>(u: &[T; 3], v: &[T; 3]) -> T {
-    u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
-}
 
 /// The closed form of a leg solve up to its eight atan2 (see [`LegIk::front_args`]).
 pub(crate) struct LegArgs<T: Real> {
