@@ -791,7 +791,7 @@ impl LegIk {
         let rho2 = hx * hx + hy * hy;
         let d2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
         let [overflow, far, near, singular] = self.reach_flags(d2, rho2);
-        let (s4p, c4) = self.knee_sin_cos(d2);
+        let (s4p, c4x, c4) = self.knee(d2);
         let rho = rho2.sqrt();
         let (s2, s3, s6) = (c(self.s2), c(self.s3), c(self.s6));
         // The hip yaw and roll axes (third column of R03, times rho) do not depend on the knee sign.
@@ -803,8 +803,8 @@ impl LegIk {
         let sn = sn2.sqrt();
         let hip_ok = self.hip_regular(sn2, rho2);
         let f = self.pitch_factors(hz, rho, rho2, c4, r[2][0] * hx + r[2][1] * hy, s6 * r[2][2]);
-        // Per knee sign s4 = +-s4p: the ankle pitch and hip pitch atan2 arguments, each s4 * a + b, and whether
-        // the solve is regular.
+        // Per knee sign s4 = +-s4p (the sine times 2 l1 l2): the ankle pitch and hip pitch atan2 arguments, each
+        // s4 * a + b, and whether the solve is regular.
         macro_rules! knee {
             ($ks:expr) => {{
                 let s4 = c($ks) * s4p;
@@ -826,7 +826,7 @@ impl LegIk {
         // atan2 arguments: [0] knee, [1] ankle roll a, [2 + k] ankle pitch, [4] hip yaw, [5] hip roll,
         // [6 + k] hip pitch, for knee sign k = 0 (+), 1 (-).
         let ys = [s4p, -hy, cr0, cr1, s3 * n12, sn, py0, py1];
-        let xs = [c4, hx, dt0, dt1, s3 * n02, -(s2 * s3) * n22, px0, px1];
+        let xs = [c4x, hx, dt0, dt1, s3 * n02, -(s2 * s3) * n22, px0, px1];
         LegArgs {
             ys,
             xs,
@@ -860,25 +860,29 @@ impl LegIk {
         ]
     }
 
-    /// The knee, by the law of cosines with `d2` clamped into the reachable band (the reach tolerance): sin and
-    /// cos of its D-H angle (knee-plus branch), from (l1 + l2)^2 - d^2 and d^2 - (l1 - l2)^2, whose sum is the
-    /// constant 4 l1 l2.
+    /// The knee, by the law of cosines: with aa = (l1 + l2)^2 - d^2 and bb = d^2 - (l1 - l2)^2, whose sum is the
+    /// constant 4 l1 l2, the sine and cosine of its D-H angle (knee-plus branch) are 2 sqrt(aa bb) / 4 l1 l2 and
+    /// (bb - aa) / 4 l1 l2. Returns (sqrt(aa bb), (bb - aa) / 2, cosine): the first two are the sine and cosine
+    /// times 2 l1 l2 (the knee's atan2 arguments; [`LegIk::pitch_factors`] scales by 1 / 2 l1 l2). The cosine
+    /// takes `d2` clamped into the reachable band (the reach tolerance), and so does the second; the square root
+    /// clamps aa and bb at 0 instead, side by side, which within the band is the same.
     #[inline(always)]
-    fn knee_sin_cos<T: Real>(&self, d2: T) -> (T, T) {
+    fn knee<T: Real>(&self, d2: T) -> (T, T, T) {
         let c = T::splat;
+        let sq =
+            ((c(self.sum2) - d2).max_sel(c(0.0)) * (d2 - c(self.diff2)).max_sel(c(0.0))).sqrt();
         let d2c = d2.max_sel(c(self.diff2)).min_sel(c(self.sum2));
-        let aa = c(self.sum2) - d2c;
-        let bb = d2c - c(self.diff2);
-        let sphi = c(2.0 * self.inv_4l1l2) * (aa * bb).sqrt();
-        let cphi = (bb - aa) * c(self.inv_4l1l2);
+        let diff = (d2c - c(self.diff2)) - (c(self.sum2) - d2c);
+        let (half, cphi) = (diff * c(0.5), diff * c(self.inv_4l1l2));
         if self.a4 * self.a5 > 0.0 {
-            (sphi, cphi)
+            (sq, half, cphi)
         } else {
-            (sphi, -cphi)
+            (sq, -half, -cphi)
         }
     }
 
-    /// The ankle and hip pitch atan2 arguments of a knee sine s4 are `s4 * a + b` (see [`PitchFactors`]): the
+    /// The ankle and hip pitch atan2 arguments of a knee sine s4 are `s4 * a + b` (see [`PitchFactors`]; s4 the
+    /// sine times 2 l1 l2, as [`LegIk::knee`] gives it): the
     /// factors from the hip's `hz`, its distance `rho` from the ankle roll axis (`rho2 = rho^2`), the knee
     /// cosine `c4`, `g = m[2][0] hx + m[2][1] hy` and `e2 = s6 m[2][2]`.
     ///
@@ -905,14 +909,19 @@ impl LegIk {
         let u = c4.mul_add(c(self.a5), c(self.a4));
         let a1 = h5y * g + e2 * rho2;
         let a2 = rho * (g - h5y * e2);
+        // (the sine's factors times 1 / 2 l1 l2)
+        let (ka4, ka5) = (
+            2.0 * self.inv_4l1l2 * self.a4,
+            2.0 * self.inv_4l1l2 * self.a5,
+        );
         PitchFactors {
-            cr_s: rho * c(self.a4),
+            cr_s: rho * c(ka4),
             cr_0: -(h5y * wx),
-            dt_s: h5y * c(self.a4),
+            dt_s: h5y * c(ka4),
             dt_0: rho * wx,
-            py_s: c(self.s2 * self.a5) * a2,
+            py_s: c(self.s2 * ka5) * a2,
             py_0: c(-self.s2) * (u * a1),
-            px_s: c(-(self.s2 * self.a5)) * a1,
+            px_s: c(-(self.s2 * ka5)) * a1,
             px_0: c(-self.s2) * (u * a2),
         }
     }

@@ -114,8 +114,8 @@ pub(super) unsafe fn front(ik: &LegIk, rows: [__m256d; 3], p: [__m256d; 3]) -> (
         let rho2 = lane0(hh) + lane1(hh);
         // |p|^2 and the knee, in every lane
         let d2 = add(add(mul(p[0], p[0]), mul(p[1], p[1])), mul(p[2], p[2]));
-        let (s4p, c4) = ik.knee_sin_cos(F4(d2));
-        let (s4p, c4, d2) = (s4p.0, lane0(c4.0), lane0(d2));
+        let (s4p, c4x, c4) = ik.knee(F4(d2));
+        let (s4p, c4x, c4, d2) = (s4p.0, lane0(c4x.0), lane0(c4.0), lane0(d2));
         let [overflow, far, near, singular] = ik.reach_flags(d2, rho2);
         let rho = rho2.sqrt();
         let (s2, s3, s6) = (ik.s2, ik.s3, ik.s6);
@@ -155,7 +155,7 @@ pub(super) unsafe fn front(ik: &LegIk, rows: [__m256d; 3], p: [__m256d; 3]) -> (
             _mm256_cmp_pd::<_CMP_GE_OQ>(add(sq, _mm256_permute2f128_pd::<0x01>(sq, sq)), bc(1e-36));
         let ok = _mm256_movemask_pd(ok);
 
-        // ys = (s4p, -hy, cr+, cr-, s3 n12, sn, py+, py-), xs = (c4, hx, dt+, dt-, s3 n02, -(s2 s3) n22, px+, px-)
+        // ys = (s4p, -hy, cr+, cr-, s3 n12, sn, py+, py-), xs = (c4x, hx, dt+, dt-, s3 n02, -(s2 s3) n22, px+, px-)
         let s4p = lane0(s4p);
         let ys = [
             _mm256_permute2f128_pd::<0x20>(_mm256_castpd128_pd256(_mm_setr_pd(s4p, -hy)), crdt),
@@ -165,7 +165,7 @@ pub(super) unsafe fn front(ik: &LegIk, rows: [__m256d; 3], p: [__m256d; 3]) -> (
             ),
         ];
         let xs = [
-            _mm256_permute2f128_pd::<0x30>(_mm256_castpd128_pd256(_mm_setr_pd(c4, hx)), crdt),
+            _mm256_permute2f128_pd::<0x30>(_mm256_castpd128_pd256(_mm_setr_pd(c4x, hx)), crdt),
             _mm256_blend_pd::<0b1100>(_mm256_permute4x64_pd::<0b11_11_10_00>(n2s), pxy),
         ];
         let flags = LegFlags {
