@@ -72,6 +72,18 @@ pub fn atan2_array<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
 /// there, mn / mx elsewhere. `den` is 1 instead of 0 for (0, 0), so the division gives 0.
 #[inline(always)]
 pub(crate) fn atan2_reduce<T: Real>(y: T, x: T, split: f64) -> (T::Mask, T::Mask, T, T) {
+    let (swap, big, num, den) = atan2_reduce_raw(y, x, split);
+    (
+        swap,
+        big,
+        num,
+        T::select(den.gt(T::splat(0.0)), den, T::splat(1.0)),
+    )
+}
+
+/// [`atan2_reduce`] with `den` 0 for (0, 0).
+#[inline(always)]
+fn atan2_reduce_raw<T: Real>(y: T, x: T, split: f64) -> (T::Mask, T::Mask, T, T) {
     let c = T::splat;
     let ax = x.abs();
     let ay = y.abs();
@@ -81,7 +93,6 @@ pub(crate) fn atan2_reduce<T: Real>(y: T, x: T, split: f64) -> (T::Mask, T::Mask
     let big = mn.gt(c(split) * mx);
     let num = T::select(big, mn - mx, mn);
     let den = T::select(big, mn + mx, mx);
-    let den = T::select(den.gt(c(0.0)), den, c(1.0));
     (swap, big, num, den)
 }
 
@@ -93,7 +104,8 @@ pub(crate) fn atan2_reduce<T: Real>(y: T, x: T, split: f64) -> (T::Mask, T::Mask
 #[inline(always)]
 pub(crate) fn atan2_1div<T: Real>(y: T, x: T) -> T {
     let c = T::splat;
-    let (swap, big, num, den) = atan2_reduce(y, x, 0.66);
+    // (den = 0 only for (0, 0): its NaN below is replaced by 0 at the end, off the critical path)
+    let (swap, big, num, den) = atan2_reduce_raw(y, x, 0.66);
     // atan(t), t = num / den: t + t z P(z) / Q(z) with z = t^2, times den^10 / den^10
     let n2 = num * num;
     let d2 = den * den;
@@ -104,13 +116,16 @@ pub(crate) fn atan2_1div<T: Real>(y: T, x: T) -> T {
     let p = p.mul_add(n2, c(P2) * d4);
     let p = p.mul_add(n2, c(P3) * d6);
     let p = p.mul_add(n2, c(P4) * d8);
-    let q = c(Q0).mul_add(d2, n2);
-    let q = q.mul_add(n2, c(Q1) * d4);
-    let q = q.mul_add(n2, c(Q2) * d6);
-    let q = q.mul_add(n2, c(Q3) * d8);
-    let q = q.mul_add(n2, c(Q4) * (d8 * d2));
+    // Q = n2^5 + Q0 n2^4 d2 + .. + Q4 d2^5 in Estrin's pairs: n2^2 (n2^2 (n2 + Q0 d2) + d4 (Q1 n2 + Q2 d2))
+    // + d8 (Q3 n2 + Q4 d2)
+    let m2 = n2 * n2;
+    let a = c(Q0).mul_add(d2, n2);
+    let b = c(Q1).mul_add(n2, c(Q2) * d2);
+    let e = c(Q3).mul_add(n2, c(Q4) * d2);
+    let q = m2.mul_add(m2.mul_add(a, d4 * b), d8 * e);
     // atan(num / den) = num (n2 P + Q) / (den Q)
     let r = (num * n2.mul_add(p, q)) / (den * q);
+    let r = T::select(den.gt(c(0.0)), r, c(0.0));
     // |atan2(y, x)| = base + sgn r: base the multiple of pi/4 the reduction took off (as a sum of two doubles,
     // picked while the rational is evaluated), sgn = -1 where exactly one of `swap` and x < 0 mirrored it
     let neg = x.lt(c(0.0));
