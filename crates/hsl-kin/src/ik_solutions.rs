@@ -158,6 +158,11 @@ pub(crate) struct JointMap {
 }
 
 impl JointMap {
+    /// -(sign * offset), the constant of the servo angle `theta * sign + neg_sign_offset` when sign is +-1.
+    pub(crate) fn neg_sign_offset(&self) -> f64 {
+        -(self.sign * self.offset)
+    }
+
     pub(crate) fn of(j: &crate::dh_chain::DhJoint) -> JointMap {
         JointMap {
             offset: j.theta_offset,
@@ -176,6 +181,9 @@ impl JointMap {
 pub(crate) struct LaneMaps<const L: usize> {
     offset: [f64; L],
     sign: [f64; L],
+    /// -(sign * offset): with sign +-1 (`short_wrap`), `theta * sign + neg_sign_offset` is the servo angle in
+    /// one multiply-add (the product is exact, so fused or not it is the same value).
+    neg_sign_offset: [f64; L],
     lower: [f64; L],
     upper: [f64; L],
     /// lower + 2 pi and upper - 2 pi: a wrapped angle above `upper` moves down if it stays >= lower, etc.
@@ -202,6 +210,7 @@ impl<const L: usize> LaneMaps<L> {
         LaneMaps {
             offset: f(&|m| m.offset),
             sign: f(&|m| m.sign),
+            neg_sign_offset: f(&|m| m.neg_sign_offset()),
             lower: f(&|m| m.lower),
             upper: f(&|m| m.upper),
             lower_up: f(&|m| m.lower + TAU),
@@ -239,7 +248,7 @@ pub(crate) fn lanes_from_theta<const B: usize, const L: usize>(
         // |theta| <= 2 pi, |offset| <= pi/2, sign +-1: the angle is within (-3 pi, 3 pi), where `wrap` takes at
         // most one step
         for l in 0..L {
-            let x = lanes.sign[l] * (theta[l] - lanes.offset[l]);
+            let x = theta[l].mul_add(lanes.sign[l], lanes.neg_sign_offset[l]);
             // (x - 2 pi > -pi when x > pi: the two tests are exclusive)
             q[l] = if x > PI {
                 x - TAU
@@ -580,13 +589,17 @@ pub(crate) fn convert_branch_lanes<T: BranchVec, const K: usize>(
     for j in 0..6 {
         for g in 0..K {
             let l = 8 * j + g * T::LANES;
-            let x = T::load(&lanes.sign[l..]) * (theta[j][g] - T::load(&lanes.offset[l..]));
             let mut v = if lanes.short_wrap {
+                let x = theta[j][g].mul_add(
+                    T::load(&lanes.sign[l..]),
+                    T::load(&lanes.neg_sign_offset[l..]),
+                );
                 // (x within (-3 pi, 3 pi): x - 2 pi > -pi when x > pi, so both tests can be made on x)
                 let (down, up) = (x.gt(c(PI)), x.le(c(-PI)));
                 let step = T::select(down, c(-TAU), c(TAU));
                 T::select(down | up, x + step, x)
             } else {
+                let x = T::load(&lanes.sign[l..]) * (theta[j][g] - T::load(&lanes.offset[l..]));
                 let mut v = T::select(x.gt(c(PI)), x - c(TAU), x);
                 v = T::select(v.gt(c(PI)), v - c(TAU), v);
                 v = T::select(v.le(c(-PI)), v + c(TAU), v);

@@ -437,12 +437,13 @@ const IDX: [[usize; 8]; 6] = [
 #[inline(always)]
 fn convert<V: Real>(theta: V, m: &JointMap, short_wrap: bool, shift: bool) -> (V, V) {
     let c = V::splat;
-    let x = c(m.sign) * (theta - c(m.offset));
     let mut v = if short_wrap {
-        let v = V::select(x.gt(c(PI)), x - c(TAU), x);
-        V::select(v.le(c(-PI)), v + c(TAU), v)
+        // (sign +-1: the product is exact; x - 2 pi > -pi when x > pi, so both tests can be made on x)
+        let x = theta.mul_add(c(m.sign), c(m.neg_sign_offset()));
+        let (down, up) = (x.gt(c(PI)), x.le(c(-PI)));
+        V::select(down | up, x + V::select(down, c(-TAU), c(TAU)), x)
     } else {
-        wrap_lanes_4(x)
+        wrap_lanes_4(c(m.sign) * (theta - c(m.offset)))
     };
     if shift {
         let (lower_up, upper_down) = (m.lower + TAU, m.upper - TAU);
