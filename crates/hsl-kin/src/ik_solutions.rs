@@ -3,6 +3,7 @@
 use std::f64::consts::{PI, TAU};
 
 use crate::error::KinError;
+use crate::real::Real;
 
 /// One solution branch of a closed-form IK.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -244,52 +245,90 @@ pub(crate) fn lanes_from_theta<const B: usize, const L: usize>(
     out: &mut BranchLanes<L, B>,
 ) {
     let q = &mut out.q;
-    if lanes.short_wrap {
-        // |theta| <= 2 pi, |offset| <= pi/2, sign +-1: the angle is within (-3 pi, 3 pi), where `wrap` takes at
-        // most one step
-        for l in 0..L {
-            let x = theta[l].mul_add(lanes.sign[l], lanes.neg_sign_offset[l]);
-            // (x - 2 pi > -pi when x > pi: the two tests are exclusive)
-            q[l] = if x > PI {
-                x - TAU
-            } else if x <= -PI {
-                x + TAU
-            } else {
-                x
-            };
-        }
-    } else {
-        for l in 0..L {
-            let mut v = lanes.sign[l] * (theta[l] - lanes.offset[l]);
-            v = if v > PI { v - TAU } else { v };
-            v = if v > PI { v - TAU } else { v };
-            v = if v <= -PI { v + TAU } else { v };
-            v = if v <= -PI { v + TAU } else { v };
-            q[l] = v;
-        }
-    }
-    // shift by 2 pi into the range when that makes the angle valid (only possible for a range reaching +-pi)
-    if lanes.shift {
-        for l in 0..L {
-            let mut v = q[l];
-            v = if (v > lanes.upper[l]) & (v >= lanes.lower_up[l]) {
-                v - TAU
-            } else {
-                v
-            };
-            v = if (v < lanes.lower[l]) & (v <= lanes.upper_down[l]) {
-                v + TAU
-            } else {
-                v
-            };
-            q[l] = v;
-        }
+    for l in 0..L {
+        let k = ServoConsts {
+            sign: lanes.sign[l],
+            offset: lanes.offset[l],
+            neg_sign_offset: lanes.neg_sign_offset[l],
+            lower: lanes.lower[l],
+            upper: lanes.upper[l],
+            lower_up: lanes.lower_up[l],
+            upper_down: lanes.upper_down[l],
+        };
+        q[l] = servo_angle(theta[l], &k, lanes.short_wrap, lanes.shift);
     }
     for l in 0..L {
         out.ex[l] = (lanes.lower[l] - q[l]).max(q[l] - lanes.upper[l]);
     }
     out.keep = *keep;
     out.wrapped = !lanes.shift;
+}
+
+/// One joint's constants for [`servo_angle`], in lanes of `T`: its D-H sign and offset, -(sign * offset), its
+/// limits, and lower + 2 pi, upper - 2 pi.
+pub(crate) struct ServoConsts<T> {
+    pub sign: T,
+    pub offset: T,
+    pub neg_sign_offset: T,
+    pub lower: T,
+    pub upper: T,
+    pub lower_up: T,
+    pub upper_down: T,
+}
+
+impl<T: Real> ServoConsts<T> {
+    /// The constants of joint `m` in every lane.
+    #[inline(always)]
+    pub(crate) fn of(m: &JointMap) -> ServoConsts<T> {
+        let c = T::splat;
+        ServoConsts {
+            sign: c(m.sign),
+            offset: c(m.offset),
+            neg_sign_offset: c(m.neg_sign_offset()),
+            lower: c(m.lower),
+            upper: c(m.upper),
+            lower_up: c(m.lower + TAU),
+            upper_down: c(m.upper - TAU),
+        }
+    }
+}
+
+/// The servo angle of a D-H angle `theta` (every lane within [-2 pi, 2 pi]) of the joint `k`: wrapped into (-pi,
+/// pi] and, with `shift` (a range reaching +-pi), moved by 2 pi into the range where that makes it valid. With
+/// `short_wrap` (sign +-1, |offset| <= pi/2) the angle is `theta * sign - sign * offset` in one multiply-add (the
+/// product is exact) within (-3 pi, 3 pi), where one step wraps it and x - 2 pi > -pi when x > pi, so both tests
+/// are made on x; otherwise `sign * (theta - offset)` wrapped in up to two steps each way. The one conversion of
+/// the leg's per-target stages (portable and SIMD) and of its batch kernel.
+#[inline(always)]
+pub(crate) fn servo_angle<T: Real>(
+    theta: T,
+    k: &ServoConsts<T>,
+    short_wrap: bool,
+    shift: bool,
+) -> T {
+    let c = T::splat;
+    let mut v = if short_wrap {
+        let x = theta.mul_add(k.sign, k.neg_sign_offset);
+        let (down, up) = (x.gt(c(PI)), x.le(c(-PI)));
+        T::select(down | up, x + T::select(down, c(-TAU), c(TAU)), x)
+    } else {
+        wrap_lanes_4(k.sign * (theta - k.offset))
+    };
+    if shift {
+        v = T::select(v.gt(k.upper) & v.ge(k.lower_up), v - c(TAU), v);
+        v = T::select(v.lt(k.lower) & v.le(k.upper_down), v + c(TAU), v);
+    }
+    v
+}
+
+/// `wrap` into (-pi, pi] with selects, for any angle the solver produces (two steps each way).
+#[inline(always)]
+pub(crate) fn wrap_lanes_4<T: Real>(x: T) -> T {
+    let c = T::splat;
+    let mut v = T::select(x.gt(c(PI)), x - c(TAU), x);
+    v = T::select(v.gt(c(PI)), v - c(TAU), v);
+    v = T::select(v.le(c(-PI)), v + c(TAU), v);
+    T::select(v.le(c(-PI)), v + c(TAU), v)
 }
 
 impl<const L: usize, const B: usize> BranchLanes<L, B> {
@@ -589,29 +628,17 @@ pub(crate) fn convert_branch_lanes<T: BranchVec, const K: usize>(
     for j in 0..6 {
         for g in 0..K {
             let l = 8 * j + g * T::LANES;
-            let mut v = if lanes.short_wrap {
-                let x = theta[j][g].mul_add(
-                    T::load(&lanes.sign[l..]),
-                    T::load(&lanes.neg_sign_offset[l..]),
-                );
-                // (x within (-3 pi, 3 pi): x - 2 pi > -pi when x > pi, so both tests can be made on x)
-                let (down, up) = (x.gt(c(PI)), x.le(c(-PI)));
-                let step = T::select(down, c(-TAU), c(TAU));
-                T::select(down | up, x + step, x)
-            } else {
-                let x = T::load(&lanes.sign[l..]) * (theta[j][g] - T::load(&lanes.offset[l..]));
-                let mut v = T::select(x.gt(c(PI)), x - c(TAU), x);
-                v = T::select(v.gt(c(PI)), v - c(TAU), v);
-                v = T::select(v.le(c(-PI)), v + c(TAU), v);
-                T::select(v.le(c(-PI)), v + c(TAU), v)
+            let k = ServoConsts {
+                sign: T::load(&lanes.sign[l..]),
+                offset: T::load(&lanes.offset[l..]),
+                neg_sign_offset: T::load(&lanes.neg_sign_offset[l..]),
+                lower: T::load(&lanes.lower[l..]),
+                upper: T::load(&lanes.upper[l..]),
+                lower_up: T::load(&lanes.lower_up[l..]),
+                upper_down: T::load(&lanes.upper_down[l..]),
             };
-            let (lower, upper) = (T::load(&lanes.lower[l..]), T::load(&lanes.upper[l..]));
-            if lanes.shift {
-                let down = v.gt(upper) & v.ge(T::load(&lanes.lower_up[l..]));
-                v = T::select(down, v - c(TAU), v);
-                let up = v.lt(lower) & v.le(T::load(&lanes.upper_down[l..]));
-                v = T::select(up, v + c(TAU), v);
-            }
+            let v = servo_angle(theta[j][g], &k, lanes.short_wrap, lanes.shift);
+            let (lower, upper) = (k.lower, k.upper);
             q[j][g] = v;
             // `f64::max` of the scalar pass: the limits are finite (checked by `DhChain::new`) and `v` is finite
             // or NaN, so the two differ at most in the sign of a zero, and neither a zero nor a NaN is > the

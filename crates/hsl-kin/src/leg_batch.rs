@@ -8,7 +8,7 @@
 
 use std::f64::consts::{PI, TAU};
 
-use crate::ik_solutions::{IkStatus, JointMap};
+use crate::ik_solutions::{IkStatus, JointMap, ServoConsts, servo_angle, wrap_lanes_4};
 use crate::leg_ik::{LegFront, LegIk};
 use crate::pose::ROTATION_TOLERANCE;
 use crate::real::{Block, Compute, Lanewise, Real, build};
@@ -436,32 +436,9 @@ const IDX: [[usize; 8]; 6] = [
 /// for one lane.
 #[inline(always)]
 fn convert<V: Real>(theta: V, m: &JointMap, short_wrap: bool, shift: bool) -> (V, V) {
-    let c = V::splat;
-    let mut v = if short_wrap {
-        // (sign +-1: the product is exact; x - 2 pi > -pi when x > pi, so both tests can be made on x)
-        let x = theta.mul_add(c(m.sign), c(m.neg_sign_offset()));
-        let (down, up) = (x.gt(c(PI)), x.le(c(-PI)));
-        V::select(down | up, x + V::select(down, c(-TAU), c(TAU)), x)
-    } else {
-        wrap_lanes_4(c(m.sign) * (theta - c(m.offset)))
-    };
-    if shift {
-        let (lower_up, upper_down) = (m.lower + TAU, m.upper - TAU);
-        v = V::select(v.gt(c(m.upper)) & v.ge(c(lower_up)), v - c(TAU), v);
-        v = V::select(v.lt(c(m.lower)) & v.le(c(upper_down)), v + c(TAU), v);
-    }
-    let ex = (c(m.lower) - v).max_sel(v - c(m.upper));
-    (v, ex)
-}
-
-/// `wrap` into (-pi, pi] with selects, for any angle the solver produces (two steps each way).
-#[inline(always)]
-fn wrap_lanes_4<V: Real>(x: V) -> V {
-    let c = V::splat;
-    let mut v = V::select(x.gt(c(PI)), x - c(TAU), x);
-    v = V::select(v.gt(c(PI)), v - c(TAU), v);
-    v = V::select(v.le(c(-PI)), v + c(TAU), v);
-    V::select(v.le(c(-PI)), v + c(TAU), v)
+    let k = ServoConsts::of(m);
+    let v = servo_angle(theta, &k, short_wrap, shift);
+    (v, (k.lower - v).max_sel(v - k.upper))
 }
 
 /// `wrap_select` of the distance computation (same steps as [`wrap_lanes_4`]).

@@ -342,7 +342,7 @@ impl LegIk {
             }
             _ => self.front_args::<f64>(&t.r, &t.p),
         };
-        let keep = self.failures(&a.flags())?;
+        let keep = self.failures(&a.flags)?;
         Ok((a, keep))
     }
 
@@ -384,14 +384,14 @@ impl LegIk {
             PoseIn::Checked(t) => t,
         };
         let a = self.front_args::<f64>(&t.r, &t.p);
-        let keep = self.failures(&a.flags())?;
+        let keep = self.failures(&a.flags)?;
         // SAFETY: AVX (the caller's contract).
         Ok((unsafe { front_avx2::VecArgs::of(&a) }, keep))
     }
 
     /// The failures of a solve with flags `f` in the order they are reported, else the kept branches.
     #[inline(always)]
-    fn failures(&self, f: &LegFlags) -> Result<u8, RawFail> {
+    fn failures(&self, f: &LegFlags<f64>) -> Result<u8, RawFail> {
         if f.overflow {
             return Err(OVERFLOW);
         }
@@ -830,12 +830,14 @@ impl LegIk {
         LegArgs {
             ys,
             xs,
-            valid,
-            overflow,
-            far,
-            near,
-            singular,
-            d2,
+            flags: LegFlags {
+                valid,
+                overflow,
+                far,
+                near,
+                singular,
+                d2,
+            },
         }
     }
 
@@ -1122,38 +1124,17 @@ pub(crate) struct LegArgs<T: Real> {
     /// [6 + k] hip pitch, for knee sign k = 0 (+), 1 (-).
     pub ys: [T; 8],
     pub xs: [T; 8],
-    /// As in [`LegFront`].
+    pub flags: LegFlags<T>,
+}
+
+/// The failure flags of a leg solve (as in [`LegFront`]) and the squared hip-ankle distance they come from.
+pub(crate) struct LegFlags<T: Real> {
     pub valid: [T::Mask; 2],
     pub overflow: T::Mask,
     pub far: T::Mask,
     pub near: T::Mask,
     pub singular: T::Mask,
     pub d2: T,
-}
-
-impl LegArgs<f64> {
-    /// The failure flags.
-    #[inline(always)]
-    fn flags(&self) -> LegFlags {
-        LegFlags {
-            valid: self.valid,
-            overflow: self.overflow,
-            far: self.far,
-            near: self.near,
-            singular: self.singular,
-            d2: self.d2,
-        }
-    }
-}
-
-/// The failure flags of one solve, as in [`LegArgs`].
-struct LegFlags {
-    valid: [bool; 2],
-    overflow: bool,
-    far: bool,
-    near: bool,
-    singular: bool,
-    d2: f64,
 }
 
 /// The closed form of a leg solve up to its angles (see [`LegIk::front`]).
@@ -1189,11 +1170,11 @@ impl<T: Real> LegFront<T> {
             t1: ang[4],
             t2: ang[5],
             t3: [ang[6], ang[7]],
-            valid: a.valid,
-            overflow: a.overflow,
-            far: a.far,
-            near: a.near,
-            singular: a.singular,
+            valid: a.flags.valid,
+            overflow: a.flags.overflow,
+            far: a.flags.far,
+            near: a.flags.near,
+            singular: a.flags.singular,
         }
     }
 

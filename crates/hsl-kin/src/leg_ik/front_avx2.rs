@@ -98,7 +98,11 @@ unsafe fn lane2(v: __m256d) -> f64 {
 /// # Safety
 /// The CPU must support AVX2 and FMA.
 #[inline(always)]
-pub(super) unsafe fn front(ik: &LegIk, rows: [__m256d; 3], p: [__m256d; 3]) -> (VecArgs, LegFlags) {
+pub(super) unsafe fn front(
+    ik: &LegIk,
+    rows: [__m256d; 3],
+    p: [__m256d; 3],
+) -> (VecArgs, LegFlags<f64>) {
     // SAFETY: register arithmetic and shuffles, AVX2 (the caller's contract).
     unsafe {
         use _mm256_add_pd as add;
