@@ -26,6 +26,10 @@ _Path = Union[str, "PathLike[str]"]
 class HslError(Exception):
     """Base class of every error raised by hsl."""
 
+class ArgumentError(HslError, ValueError):
+    """An argument of the wrong kind, shape or value that no more specific class covers: an unknown
+    option string, a wrong array shape, conflicting options."""
+
 class KinError(HslError):
     """An error of the kinematics (hsl-kin)."""
 
@@ -224,6 +228,33 @@ class FixedBaseError(SimError):
 class StateMismatchError(SimError, ValueError):
     """State bytes of another model (URDF, configuration or options), or corrupt state bytes."""
 
+class RecordInvalidOptionError(RecordError, ValueError):
+    """A recorder option out of range (e.g. every=0)."""
+
+class RecordTopicTypeError(RecordError, ValueError):
+    """A topic written with another message type than the one it was declared with."""
+
+class RecordOpenError(RecordError, OSError):
+    """A recording to recover cannot be opened or read."""
+
+class RecordNotMcapError(RecordError, ValueError):
+    """A file to recover is not an MCAP recording."""
+
+class RecordUnsupportedError(RecordError, ValueError):
+    """A recording uses a feature this build cannot read back (compressed chunks)."""
+
+class RecordSamePathError(RecordError, ValueError):
+    """Recovering a recording onto itself."""
+
+class LimitExceededError(SimError, ValueError):
+    """An input larger than its bound: a file's size, the number of links, XML nodes or joints."""
+
+class SelfCollisionLimitError(SimError, ValueError):
+    """Self-collision asked for a robot with more bodies than it supports (31)."""
+
+class EngineFailureError(SimError, RuntimeError):
+    """The physics engine failed inside a step (caught); restore a snapshot or reset."""
+
 class UnknownRegisterError(ServoError, LookupError):
     """A control-table address the servo model does not simulate (or the inside of a multi-byte
     register), or the servo of a passive joint."""
@@ -231,7 +262,8 @@ class UnknownRegisterError(ServoError, LookupError):
 class ReadOnlyRegisterError(ServoError, ValueError):
     """A write to a read-only register (present position, speed, load, moving)."""
 
-def _error_samples() -> List[Tuple[str, str, HslError]]:
+def _error_variants() -> List[Tuple[str, str]]: ...
+def _error_samples() -> List[Tuple[str, str, str, HslError]]:
     """One exception per core error variant, converted as the API converts them (for tests)."""
 
 # ---------------------------------------------------------------------------------------------

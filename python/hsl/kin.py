@@ -40,7 +40,7 @@ from typing import NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from ._hsl import Kinematics
+from ._hsl import ArgumentError, Kinematics
 
 __all__ = [
     "Kinematics",
@@ -146,7 +146,7 @@ def _rows(x: ArrayLike, inner: Tuple[int, ...], what: str) -> Tuple[np.ndarray, 
         single = False
     else:
         shape = ", ".join(str(i) for i in inner)
-        raise ValueError(f"{what}: expected shape ({shape}) or (N, {shape}), got {a.shape}")
+        raise ArgumentError(f"{what}: expected shape ({shape}) or (N, {shape}), got {a.shape}")
     return np.ascontiguousarray(a.reshape(-1, int(np.prod(inner)))), single
 
 
@@ -155,7 +155,7 @@ def _refs(near: Optional[ArrayLike], dof: int, n: int) -> np.ndarray:
         return np.zeros((1, dof))
     r = np.ascontiguousarray(np.asarray(near, dtype=np.float64).reshape(-1, dof))
     if r.shape[0] not in (1, n):
-        raise ValueError(f"near: expected ({dof},) or ({n}, {dof}), got {np.shape(near)}")
+        raise ArgumentError(f"near: expected ({dof},) or ({n}, {dof}), got {np.shape(near)}")
     return r
 
 
@@ -164,12 +164,12 @@ def _side(side: str) -> str:
         return "right"
     if side in ("l", "left"):
         return "left"
-    raise ValueError(f"side: expected 'right' or 'left', got {side!r}")
+    raise ArgumentError(f"side: expected 'right' or 'left', got {side!r}")
 
 
 def _on_error(on_error: str) -> bool:
     if on_error not in ("mask", "raise"):
-        raise ValueError(f"on_error: expected 'mask' or 'raise', got {on_error!r}")
+        raise ArgumentError(f"on_error: expected 'mask' or 'raise', got {on_error!r}")
     return on_error == "raise"
 
 
@@ -196,7 +196,7 @@ def fk(chain: str, q: ArrayLike, model: Optional[Kinematics] = None) -> np.ndarr
     :class:`hsl.NonFiniteError` naming the first row with a NaN or infinite angle.
     """
     if chain not in _DOF:
-        raise ValueError(f"chain: expected one of {CHAINS}, got {chain!r}")
+        raise ArgumentError(f"chain: expected one of {CHAINS}, got {chain!r}")
     rows, single = _rows(q, (_DOF[chain],), "q")
     out = (model or default_model()).fk(chain, rows)
     return out[0] if single else out
@@ -268,7 +268,7 @@ def leg_ik(
         q, status = m.leg_ik(_side(side), rows, refs, _on_error(on_error), threads, precision=precision)
     else:
         if single:
-            raise ValueError("out: only for a batch of (N, 4, 4) targets")
+            raise ArgumentError("out: only for a batch of (N, 4, 4) targets")
         q, status = m.leg_ik(_side(side), rows, refs, _on_error(on_error), threads, out[0], out[1], precision)
     return _result(q, status, single)
 

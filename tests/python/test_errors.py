@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import hsl
-from hsl import _hsl
+from hsl import _hsl, kin
 
 # The class each core error variant must map to (crates/hsl-py/src/errors.rs).
 EXPECTED = {
@@ -69,29 +69,61 @@ EXPECTED = {
     ("sim", "Record.InvalidTime"): "RecordInvalidTimeError",
     ("sim", "Record.Finished"): "RecordFinishedError",
     ("sim", "Record.Exists"): "RecordExistsError",
+    ("sim", "LimitExceeded"): "LimitExceededError",
+    ("sim", "SelfCollisionLimit"): "SelfCollisionLimitError",
+    ("sim", "EngineFailure"): "EngineFailureError",
+    ("sim", "Record.Write"): "RecordWriteError",
+    ("sim", "Record.InvalidOption"): "RecordInvalidOptionError",
+    ("sim", "Record.TopicType"): "RecordTopicTypeError",
+    ("sim", "Record.Open"): "RecordOpenError",
+    ("sim", "Record.NotMcap"): "RecordNotMcapError",
+    ("sim", "Record.Unsupported"): "RecordUnsupportedError",
+    ("sim", "Record.SamePath"): "RecordSamePathError",
 }
-# RecordError::Write (an mcap I/O failure) maps to RecordWriteError in errors.rs; it has no sample
-# because an mcap::McapError cannot be made without a failing writer.
+# A kinematics error inside a simulator error (an IK failure in a scenario) raises the kinematics class.
+EXPECTED.update({("sim", "Kinematics." + v): cls for (crate, v), cls in list(EXPECTED.items()) if crate == "kin"})
+
+
+def _key(crate, case, variant):
+    """(crate, variant + the case's suffix): `Io(other)` labels a second sample of `Io`."""
+    suffix = case[case.index("("):] if "(" in case else ""
+    return crate, variant + suffix
+
+
+def test_every_core_variant_has_a_sample():
+    # The variants come from the Rust enums themselves (strum), not from a list kept by hand: a variant
+    # added to KinError, SimError or an enum SimError wraps fails here until errors.rs gives it a
+    # sample and (test below) its own class.
+    variants = set(_hsl._error_variants())
+    sampled = {(crate, variant) for crate, _case, variant, _e in _hsl._error_samples()}
+    assert variants - sampled == set(), "core variants without a sample in errors.rs"
+    assert sampled - variants == set()
+    assert ("sim", "Kinematics.Unreachable") in variants and ("sim", "Record.Write") in variants
 
 
 def test_every_variant_maps_to_its_own_class():
     samples = _hsl._error_samples()
-    seen = {(crate, variant): type(e) for crate, variant, e in samples}
+    seen = {_key(crate, case, variant): type(e) for crate, case, variant, e in samples}
     assert set(seen) == set(EXPECTED), "a core variant was added or removed: update errors.rs and this table"
+    for (crate, case, variant, _e) in samples:
+        # The sample's label names the variant it builds.
+        assert variant.endswith(case.split("(")[0]), (case, variant)
     for key, cls in seen.items():
         assert cls.__name__ == EXPECTED[key], key
         assert cls is getattr(hsl, cls.__name__), "every class is public in hsl"
         assert issubclass(cls, hsl.HslError)
         bases = (hsl.HslError, hsl.KinError, hsl.SimError, hsl.ConfigError, hsl.ServoError, hsl.SensorRawError, hsl.RecordError)
         assert cls not in bases, f"{key} fell through to a base class"
-        crate_base = hsl.KinError if key[0] == "kin" else hsl.SimError
+        group_name = key[1].split(".")[0]
+        crate_base = hsl.KinError if key[0] == "kin" or group_name == "Kinematics" else hsl.SimError
         assert issubclass(cls, crate_base)
         group = {"Config": hsl.ConfigError, "Servo": hsl.ServoError, "SensorRaw": hsl.SensorRawError,
-                 "Record": hsl.RecordError}.get(key[1].split(".")[0])
+                 "Record": hsl.RecordError}.get(group_name)
         if group is not None:  # nested core enums (SimError::Config(ConfigError::..) etc.)
             assert issubclass(cls, group) and cls is not group
-    # Distinct variants, distinct classes.
-    assert len(set(seen.values())) == len(seen)
+    # Distinct variants, distinct classes (a wrapped kinematics error shares its kinematics class).
+    own = {k: c for k, c in seen.items() if not k[1].startswith("Kinematics.")}
+    assert len(set(own.values())) == len(own)
     for name in set(EXPECTED.values()):
         assert name in hsl.__all__
 
@@ -186,3 +218,40 @@ def test_config_and_recording_errors_through_the_api(tmp_path):
         sim.set_goal("l_knee", 10.0)
     with pytest.raises(hsl.RegisterOutOfRangeError):
         sim.set_goal("l_knee", 5000, unit="ticks")
+
+
+def test_bad_arguments_are_argument_errors():
+    # Bad option strings and shapes raise hsl.ArgumentError: an HslError (one base class for everything hsl
+    # raises) and a ValueError (what Python code catches for a bad value).
+    sim = hsl.Sim(noise=False)
+    bad = [
+        lambda: sim.set_goal("l_knee", 0.1, unit="degrees"),
+        lambda: sim.apply_wrench("chest", [1.0, 0.0, 0.0], frame="tool"),
+        lambda: sim.apply_wrench("chest", [1.0, 0.0, 0.0], duration=0.1, steps=3),
+        lambda: kin.fk("tail", np.zeros(3)),
+        lambda: kin.leg_ik(np.eye(3)),
+        lambda: kin.leg_ik(np.eye(4), side="middle"),
+        lambda: kin.leg_ik(np.eye(4), on_error="ignore"),
+        lambda: hsl.Kinematics().leg_ik("r", np.eye(4).reshape(1, 16), np.zeros((1, 6)), precision="f16"),
+    ]
+    for i, call in enumerate(bad):
+        with pytest.raises(hsl.ArgumentError) as e:
+            call()
+        assert isinstance(e.value, ValueError) and isinstance(e.value, hsl.HslError), i
+        assert str(e.value), i
+
+
+def test_a_result_larger_than_memory_is_a_memory_error_not_an_abort():
+    # A batch whose result cannot fit in this machine's memory raises MemoryError before anything is
+    # allocated or computed (vec![0; n] would abort the interpreter). The input is zeros from calloc: its
+    # pages are never touched, so the test itself needs little memory.
+    import os
+
+    phys = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    frames = len(hsl.Kinematics().frame_names)
+    rows = phys // (16 * frames * 8) + 1
+    q = np.zeros((rows, 20))
+    with pytest.raises(MemoryError, match="forward_all.*split the batch"):
+        hsl.Kinematics().forward_all(q)
+    # A batch that fits still works.
+    assert hsl.Kinematics().forward_all(np.zeros((2, 20))).shape == (2, frames, 4, 4)

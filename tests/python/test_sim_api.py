@@ -345,3 +345,21 @@ def test_standing_weight_on_the_feet_by_side():
     assert abs(total - sim.total_mass * G) < 0.03 * sim.total_mass * G
     with pytest.raises(hsl.UnknownFootError):
         sim.foot_contact("l_foot")
+
+
+def test_set_goals_is_atomic():
+    # One bad entry (the last) changes no goal: not NaN in radians, not out of range in ticks, not a
+    # fraction of a tick.
+    sim = hsl.Sim(noise=False)
+    before = sim.goal_ticks.copy()
+    for values, unit, exc in [
+        (np.r_[np.full(19, 0.1), np.nan], "rad", hsl.SimError),
+        (np.r_[np.full(19, 0.1), 10.0], "rad", hsl.GoalAngleOutOfRangeError),
+        (np.r_[np.full(19, 2100), 5000], "ticks", hsl.RegisterOutOfRangeError),
+        (np.r_[np.full(19, 2100), 2100.5], "ticks", hsl.ArgumentError),
+    ]:
+        with pytest.raises(exc):
+            sim.set_goals(values, unit=unit)
+        np.testing.assert_array_equal(sim.goal_ticks, before, err_msg=f"{unit}: {values[-1]}")
+    sim.set_goals(np.full(20, 2100.0), unit="ticks")
+    assert (sim.goal_ticks == 2100).all()

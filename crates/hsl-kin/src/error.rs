@@ -5,7 +5,7 @@ use std::path::PathBuf;
 /// Everything that can go wrong in hsl-kin: loading a kinematic description, and solving inverse kinematics.
 ///
 /// Inverse kinematics never returns NaN and never panics: a target it cannot serve is one of these variants.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error, strum::IntoStaticStr, strum::VariantNames)]
 #[non_exhaustive]
 pub enum KinError {
     /// A kinematics file could not be read.

@@ -43,6 +43,7 @@ enum Builtin {
     Value,
     Lookup,
     Arithmetic,
+    Runtime,
 }
 
 macro_rules! exceptions {
@@ -64,6 +65,7 @@ macro_rules! exceptions {
 // Parents come before their children: the classes are created in this order.
 exceptions! {
     Hsl = "HslError": Root, None, "Base class of every error raised by hsl.";
+    Argument = "ArgumentError": Hsl, Value, "An argument of the wrong kind, shape or value that no more specific class covers: an unknown option string, a wrong array shape, conflicting options.";
     Kin = "KinError": Hsl, None, "An error of the kinematics (hsl-kin).";
     KinIo = "KinIOError": Kin, OsError, "A kinematics file could not be read.";
     KinFileNotFound = "KinFileNotFoundError": KinIo, FileNotFound, "A kinematics file does not exist.";
@@ -125,11 +127,20 @@ exceptions! {
     RecordInvalidTime = "RecordInvalidTimeError": Record, Value, "A time stamp that is not finite and >= 0 s.";
     RecordFinished = "RecordFinishedError": Record, None, "The recording is already finished.";
     RecordExists = "RecordExistsError": Record, FileExists, "The recording file exists and overwrite was not asked for (it is left untouched).";
+    RecordInvalidOption = "RecordInvalidOptionError": Record, Value, "A recorder option out of range (e.g. every=0, a chunk duration <= 0).";
+    RecordTopicType = "RecordTopicTypeError": Record, Value, "A topic written with another message type than the one it was declared with.";
+    RecordOpen = "RecordOpenError": Record, OsError, "A recording to recover cannot be opened or read.";
+    RecordNotMcap = "RecordNotMcapError": Record, Value, "A file to recover is not an MCAP recording.";
+    RecordUnsupported = "RecordUnsupportedError": Record, Value, "A recording uses a feature this build cannot read back (compressed chunks).";
+    RecordSamePath = "RecordSamePathError": Record, Value, "Recovering a recording onto itself.";
     WrongLength = "WrongLengthError": Sim, Value, "An array argument of the wrong length (nothing was changed).";
     SimNonFinite = "SimNonFiniteError": Sim, Value, "A NaN or infinite input to the simulator (nothing was changed).";
     UnknownBody = "UnknownBodyError": Sim, Lookup, "A body or link name (or index) that the model does not have.";
     FixedBase = "FixedBaseError": Sim, None, "An operation on the free base of a simulation made with fixed_base=True.";
     StateMismatch = "StateMismatchError": Sim, Value, "A state (or state bytes) of another model, or corrupt state bytes.";
+    LimitExceeded = "LimitExceededError": Sim, Value, "An input larger than its bound: a file's size, the number of links, XML nodes or joints (nothing was allocated for it).";
+    SelfCollisionLimit = "SelfCollisionLimitError": Sim, Value, "Self-collision asked for a robot with more bodies than it supports (31): turn it off.";
+    EngineFailure = "EngineFailureError": Sim, Runtime, "The physics engine failed inside a step (caught); the state is no longer valid: restore a snapshot or reset.";
     UnknownRegister = "UnknownRegisterError": Servo, Lookup, "A control-table address or register the servo handle does not model (or a passive joint's servo).";
     ReadOnlyRegister = "ReadOnlyRegisterError": Servo, Value, "A write to a read-only servo register (present position, speed, load, moving).";
 }
@@ -146,6 +157,7 @@ fn builtin_type<'py>(py: Python<'py>, b: Builtin) -> Option<Bound<'py, PyType>> 
         Builtin::Value => py.get_type::<e::PyValueError>(),
         Builtin::Lookup => py.get_type::<e::PyLookupError>(),
         Builtin::Arithmetic => py.get_type::<e::PyArithmeticError>(),
+        Builtin::Runtime => py.get_type::<e::PyRuntimeError>(),
     })
 }
 
@@ -192,6 +204,13 @@ pub fn class(py: Python<'_>, e: Exc) -> Bound<'_, PyType> {
 /// A `PyErr` of class `e` with the message `msg`.
 pub fn err(py: Python<'_>, e: Exc, msg: String) -> PyErr {
     PyErr::from_type(class(py, e), msg)
+}
+
+/// An `hsl.ArgumentError` (an `HslError` and a `ValueError`): a bad option string, array shape or
+/// combination of arguments, named in `msg`.
+pub fn arg_err(msg: impl Into<String>) -> PyErr {
+    let msg = msg.into();
+    Python::attach(|py| err(py, Exc::Argument, msg))
 }
 
 /// An `OSError`-derived error with errno, message and file name, so that `err.filename` works.
@@ -378,6 +397,10 @@ pub fn sim_class(e: &hsl_sim::SimError) -> Exc {
         S::UnknownBody(_) => Exc::UnknownBody,
         S::FixedBase(_) => Exc::FixedBase,
         S::StateMismatch(_) => Exc::StateMismatch,
+        S::Kinematics(k) => kin_class(k),
+        S::LimitExceeded { .. } => Exc::LimitExceeded,
+        S::SelfCollisionLimit { .. } => Exc::SelfCollisionLimit,
+        S::EngineFailure { .. } => Exc::EngineFailure,
         _ => Exc::Sim,
     }
 }
@@ -439,6 +462,12 @@ fn record_class(e: &hsl_sim::RecordError) -> Exc {
         R::InvalidTime { .. } => Exc::RecordInvalidTime,
         R::Finished { .. } => Exc::RecordFinished,
         R::Exists { .. } => Exc::RecordExists,
+        R::InvalidOption { .. } => Exc::RecordInvalidOption,
+        R::TopicType { .. } => Exc::RecordTopicType,
+        R::Open { .. } => Exc::RecordOpen,
+        R::NotMcap { .. } => Exc::RecordNotMcap,
+        R::Unsupported { .. } => Exc::RecordUnsupported,
+        R::SamePath { .. } => Exc::RecordSamePath,
         _ => Exc::Record,
     }
 }
@@ -456,6 +485,7 @@ pub fn sim_err(py: Python<'_>, e: &hsl_sim::SimError) -> PyErr {
             e.to_string(),
             path,
         ),
+        hsl_sim::SimError::Kinematics(k) => kin_err(py, k, None),
         _ => err(py, exc, e.to_string()),
     }
 }
@@ -590,7 +620,35 @@ pub fn sim_samples() -> Vec<(&'static str, hsl_sim::SimError)> {
         ("UnknownBody", S::UnknownBody("tail".into())),
         ("FixedBase", S::FixedBase("a wrench on the base")),
         ("StateMismatch", S::StateMismatch("another model".into())),
+        (
+            "LimitExceeded",
+            S::LimitExceeded {
+                file: f(),
+                what: "links",
+                limit: 4096,
+                found: "20000".into(),
+            },
+        ),
+        (
+            "SelfCollisionLimit",
+            S::SelfCollisionLimit {
+                bodies: 40,
+                limit: 31,
+            },
+        ),
+        (
+            "EngineFailure",
+            S::EngineFailure {
+                time: 0.5,
+                message: "EPA did not converge".into(),
+            },
+        ),
     ];
+    out.extend(
+        kin_samples()
+            .into_iter()
+            .map(|(n, e)| (n, S::Kinematics(e))),
+    );
     use hsl_sim::ConfigError as C;
     let c = || "robot.toml".to_string();
     let parse = hsl_sim::RobotConfig::from_toml_str("= not toml", "robot.toml").err();
@@ -815,21 +873,131 @@ pub fn sim_samples() -> Vec<(&'static str, hsl_sim::SimError)> {
         ),
         ("Record.Finished", W::Finished { path: p() }),
         ("Record.Exists", W::Exists { path: p() }),
+        (
+            "Record.Write",
+            W::Write {
+                path: p(),
+                topic: "/imu".into(),
+                source: mcap::McapError::Io(std::io::ErrorKind::StorageFull.into()),
+            },
+        ),
+        (
+            "Record.InvalidOption",
+            W::InvalidOption {
+                path: p(),
+                name: "every",
+                value: 0.0,
+                reason: "an integer >= 1",
+            },
+        ),
+        (
+            "Record.TopicType",
+            W::TopicType {
+                path: p(),
+                topic: "/imu".into(),
+                declared: "sensor_msgs/msg/Imu".into(),
+                requested: "sensor_msgs/msg/JointState".into(),
+            },
+        ),
+        (
+            "Record.Open",
+            W::Open {
+                path: p(),
+                source: std::io::ErrorKind::PermissionDenied.into(),
+            },
+        ),
+        (
+            "Record.NotMcap",
+            W::NotMcap {
+                path: p(),
+                detail: "bad magic".into(),
+            },
+        ),
+        (
+            "Record.Unsupported",
+            W::Unsupported {
+                path: p(),
+                offset: 8,
+                detail: "zstd-compressed chunk".into(),
+            },
+        ),
+        ("Record.SamePath", W::SamePath { path: p() }),
     ];
     out.extend(rec.into_iter().map(|(n, e)| (n, S::Record(e))));
     out
 }
 
-/// `_error_samples()`: a list of `(crate, variant, exception)` with one exception per core error
-/// variant, converted by the same functions the API uses. For tests.
+/// The dotted variant path of a simulator error as the enums name it (`"Config.Parse"`,
+/// `"Kinematics.Unreachable"`, `"Diverged"`), from the enums' own variant names (strum), not a hand list.
+fn sim_variant_path(e: &hsl_sim::SimError) -> String {
+    use hsl_sim::SimError as S;
+    let top: &'static str = e.into();
+    let inner: Option<&'static str> = match e {
+        S::Config(c) => Some(c.into()),
+        S::Servo(c) => Some(c.into()),
+        S::SensorRaw(c) => Some(c.into()),
+        S::Record(c) => Some(c.into()),
+        S::Kinematics(c) => Some(c.into()),
+        _ => None,
+    };
+    match inner {
+        Some(i) => format!("{top}.{i}"),
+        None => top.to_string(),
+    }
+}
+
+/// `_error_samples()`: a list of `(crate, case, variant, exception)` with one exception per core error
+/// variant (several for some: `Io` / `Io(other)`), converted by the same functions the API uses.
+/// `variant` is computed from the error value (its enums' variant names); `case` is the sample's label.
+/// For tests.
 #[pyfunction]
-pub fn _error_samples(py: Python<'_>) -> Vec<(&'static str, &'static str, Py<PyAny>)> {
+pub fn _error_samples(py: Python<'_>) -> Vec<(&'static str, &'static str, String, Py<PyAny>)> {
     let mut out = Vec::new();
     for (name, e) in kin_samples() {
-        out.push(("kin", name, kin_err(py, &e, None).into_value(py).into_any()));
+        let variant = <&'static str>::from(&e).to_string();
+        out.push((
+            "kin",
+            name,
+            variant,
+            kin_err(py, &e, None).into_value(py).into_any(),
+        ));
     }
     for (name, e) in sim_samples() {
-        out.push(("sim", name, sim_err(py, &e).into_value(py).into_any()));
+        let variant = sim_variant_path(&e);
+        out.push((
+            "sim",
+            name,
+            variant,
+            sim_err(py, &e).into_value(py).into_any(),
+        ));
+    }
+    out
+}
+
+/// `_error_variants()`: every variant of the core error enums as `(crate, dotted path)`, read from the
+/// enums themselves, with the wrapping `SimError` variants expanded into the enum they wrap. A variant
+/// added to a core enum appears here by itself, so `tests/python/test_errors.py` fails until it has a
+/// sample and a class.
+#[pyfunction]
+pub fn _error_variants() -> Vec<(&'static str, String)> {
+    use strum::VariantNames;
+    let mut out: Vec<(&'static str, String)> = hsl_kin::KinError::VARIANTS
+        .iter()
+        .map(|v| ("kin", v.to_string()))
+        .collect();
+    for top in hsl_sim::SimError::VARIANTS {
+        let nested: Option<&[&str]> = match *top {
+            "Config" => Some(hsl_sim::ConfigError::VARIANTS),
+            "Servo" => Some(hsl_sim::ServoError::VARIANTS),
+            "SensorRaw" => Some(hsl_sim::SensorRawError::VARIANTS),
+            "Record" => Some(hsl_sim::RecordError::VARIANTS),
+            "Kinematics" => Some(hsl_kin::KinError::VARIANTS),
+            _ => None,
+        };
+        match nested {
+            Some(vs) => out.extend(vs.iter().map(|v| ("sim", format!("{top}.{v}")))),
+            None => out.push(("sim", top.to_string())),
+        }
     }
     out
 }

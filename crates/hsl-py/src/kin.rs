@@ -10,7 +10,6 @@ use std::sync::Arc;
 use hsl_kin::{ChainId, IkStatus, KinError, NUM_JOINTS, RobotModel, Side};
 use nalgebra::{IsometryMatrix3, Matrix3, Point3, Rotation3, Translation3};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::errors;
@@ -29,7 +28,7 @@ fn chain_id(name: &str) -> PyResult<ChainId> {
         .into_iter()
         .find(|c| c.name() == name)
         .ok_or_else(|| {
-            PyValueError::new_err(format!(
+            errors::arg_err(format!(
                 "unknown chain {name:?}: expected r_leg, l_leg, r_arm, l_arm or head"
             ))
         })
@@ -39,7 +38,7 @@ fn side(name: &str) -> PyResult<Side> {
     match name {
         "r" | "right" => Ok(Side::Right),
         "l" | "left" => Ok(Side::Left),
-        _ => Err(PyValueError::new_err(format!(
+        _ => Err(errors::arg_err(format!(
             "unknown side {name:?}: expected 'right' ('r') or 'left' ('l')"
         ))),
     }
@@ -48,13 +47,13 @@ fn side(name: &str) -> PyResult<Side> {
 /// A contiguous `(N, cols)` input as a flat slice, or a `ValueError` naming the argument.
 fn flat<'a>(a: &'a PyReadonlyArray2<'_, f64>, cols: usize, what: &str) -> PyResult<&'a [f64]> {
     if a.shape()[1] != cols {
-        return Err(PyValueError::new_err(format!(
+        return Err(errors::arg_err(format!(
             "{what}: expected shape (N, {cols}), got {:?}",
             a.shape()
         )));
     }
     a.as_slice()
-        .map_err(|_| PyValueError::new_err(format!("{what}: array must be C-contiguous")))
+        .map_err(|_| errors::arg_err(format!("{what}: array must be C-contiguous")))
 }
 
 /// The reference configurations: one row for all targets, or one per target.
@@ -66,7 +65,7 @@ fn refs<'a, const K: usize>(
     let s = flat(a, K, what)?;
     let rows = s.len() / K;
     if rows != 1 && rows != n {
-        return Err(PyValueError::new_err(format!(
+        return Err(errors::arg_err(format!(
             "{what}: expected 1 or {n} rows, got {rows}"
         )));
     }
@@ -79,11 +78,75 @@ fn ref_row<const K: usize>(s: &[f64], i: usize) -> [f64; K] {
     s[K * r..K * r + K].try_into().expect("K values")
 }
 
-/// A zeroed buffer of `n` f64 for a result. Above 4 MiB it asks Linux for transparent huge pages (`madvise`):
-/// writing a fresh buffer then costs one page fault per 2 MiB instead of one per 4 KiB, which for a million IK
-/// rows was a third of the call. The advice is only advice: where the kernel declines, nothing changes.
-fn result_buffer(n: usize) -> Vec<f64> {
-    let v = vec![0.0; n];
+/// Element types whose all-zero bytes are a valid value (`0.0`, `0`, `false`), for [`zeroed`].
+///
+/// # Safety
+/// Implement only for types whose all-zero bit pattern is a valid value.
+unsafe trait Zeroable: Copy {}
+// SAFETY: all-zero bytes are 0.0, 0 and false.
+unsafe impl Zeroable for f64 {}
+unsafe impl Zeroable for u8 {}
+unsafe impl Zeroable for bool {}
+
+/// The machine's physical memory [bytes], where the OS says.
+fn physical_memory() -> Option<u128> {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: sysconf reads a system constant.
+        let (pages, size) = unsafe {
+            (
+                libc::sysconf(libc::_SC_PHYS_PAGES),
+                libc::sysconf(libc::_SC_PAGESIZE),
+            )
+        };
+        if pages > 0 && size > 0 {
+            return Some(pages as u128 * size as u128);
+        }
+    }
+    None
+}
+
+/// A zeroed result buffer of `rows` × `per_row` values, or a `MemoryError` naming `what` and its size when it
+/// cannot be had: larger than the machine's physical memory (it could only end in the OOM killer) or refused by
+/// the allocator. `vec![0; n]` aborts the interpreter on a failed allocation (a 10^7-row `forward_all` asks
+/// for 34 GB); this raises before anything is computed. Like `vec!`, it asks for zeroed pages (calloc), so a
+/// large buffer costs nothing until it is written.
+fn zeroed<T: Zeroable>(rows: usize, per_row: usize, what: &str) -> PyResult<Vec<T>> {
+    let too_big = |bytes: String| {
+        pyo3::exceptions::PyMemoryError::new_err(format!(
+            "{what}: {rows} rows need {bytes} for the result, more than this machine can give; split the batch"
+        ))
+    };
+    let len = rows
+        .checked_mul(per_row)
+        .ok_or_else(|| too_big("more than the address space".into()))?;
+    let layout = std::alloc::Layout::array::<T>(len)
+        .map_err(|_| too_big("more than the address space".into()))?;
+    let gib = |b: usize| format!("{:.1} GiB", b as f64 / f64::from(1u32 << 30));
+    if physical_memory().is_some_and(|m| layout.size() as u128 > m) {
+        return Err(too_big(gib(layout.size())));
+    }
+    if layout.size() == 0 {
+        return Ok(Vec::new());
+    }
+    // SAFETY: `layout` has a non-zero size; the pointer is checked for null; all-zero bytes are valid `T`s
+    // (`Zeroable`), so the `len` elements are initialised; the Vec gets the allocation with its exact layout.
+    unsafe {
+        let p = std::alloc::alloc_zeroed(layout).cast::<T>();
+        if p.is_null() {
+            return Err(too_big(gib(layout.size())));
+        }
+        Ok(Vec::from_raw_parts(p, len, len))
+    }
+}
+
+/// A zeroed buffer of `rows` × `per_row` f64 for a result ([`zeroed`]). Above 4 MiB it asks Linux for
+/// transparent huge pages (`madvise`): writing a fresh buffer then costs one page fault per 2 MiB instead of one
+/// per 4 KiB, which for a million IK rows was a third of the call. The advice is only advice: where the kernel
+/// declines, nothing changes.
+fn result_buffer(rows: usize, per_row: usize, what: &str) -> PyResult<Vec<f64>> {
+    let v = zeroed::<f64>(rows, per_row, what)?;
+    let n = v.len();
     #[cfg(target_os = "linux")]
     if n * 8 >= 4 << 20 {
         const HUGE: usize = 2 << 20;
@@ -94,7 +157,7 @@ fn result_buffer(n: usize) -> Vec<f64> {
             unsafe { libc::madvise(a as *mut libc::c_void, e - a, libc::MADV_HUGEPAGE) };
         }
     }
-    v
+    Ok(v)
 }
 
 fn array<'py>(py: Python<'py>, v: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
@@ -148,8 +211,8 @@ fn point_ik<'py, const N: usize>(
     let t = flat(targets, 3, "targets")?;
     let n = t.len() / 3;
     let qr = refs::<N>(q_ref, n, "q_ref")?;
-    let mut out = vec![0.0; N * n];
-    let mut status = vec![0u8; n];
+    let mut out = zeroed::<f64>(n, N, "point_ik")?;
+    let mut status = zeroed::<u8>(n, 1, "point_ik")?;
     py.detach(|| batch(t, qr, &mut out, &mut status))
         .map_err(|e| errors::kin_err(py, &e, None))?;
     if raise_errors && let Some(i) = first_bad(&status) {
@@ -254,7 +317,7 @@ impl PyKinematics {
         let dof = c.dof();
         let q = flat(&q, dof, "q")?;
         let n = q.len() / dof;
-        let mut out = vec![0.0; 16 * n];
+        let mut out = zeroed::<f64>(n, 16, "fk")?;
         let r = py.detach(|| -> Result<(), (usize, KinError)> {
             for (i, (qi, o)) in q
                 .chunks_exact(dof)
@@ -282,7 +345,7 @@ impl PyKinematics {
         let q = flat(&q, NUM_JOINTS, "q")?;
         let n = q.len() / NUM_JOINTS;
         let f = self.model.frame_count();
-        let mut out = vec![0.0; 16 * f * n];
+        let mut out = zeroed::<f64>(n, 16 * f, "forward_all")?;
         let model = &self.model;
         let r = py.detach(|| -> Result<(), (usize, KinError)> {
             for (i, (qi, o)) in q
@@ -325,7 +388,7 @@ impl PyKinematics {
             "f64" => false,
             "f32" => true,
             other => {
-                return Err(PyValueError::new_err(format!(
+                return Err(errors::arg_err(format!(
                     "precision: expected \"f64\" or \"f32\", got {other:?}"
                 )));
             }
@@ -365,38 +428,38 @@ impl PyKinematics {
         let bad;
         let (q, st): (Bound<'py, PyAny>, Bound<'py, PyAny>) = match (q_out, status_out) {
             (None, None) => {
-                let mut out = result_buffer(6 * n);
-                let mut status = vec![0u8; n];
+                let mut out = result_buffer(n, 6, "leg_ik")?;
+                let mut status = zeroed::<u8>(n, 1, "leg_ik")?;
                 bad = solve(&mut out, &mut status)?;
                 (array(py, out, &[n, 6])?, u8_array(py, status))
             }
             (Some(qa), Some(sa)) => {
                 if qa.shape() != [n, 6] || sa.shape() != [n] {
-                    return Err(PyValueError::new_err(format!(
+                    return Err(errors::arg_err(format!(
                         "out: expected q ({n}, 6) and status ({n},), got {:?} and {:?}",
                         qa.shape(),
                         sa.shape()
                     )));
                 }
                 {
-                    let mut qw = qa.try_readwrite().map_err(|e| {
-                        PyValueError::new_err(format!("out: q is not writable: {e}"))
-                    })?;
+                    let mut qw = qa
+                        .try_readwrite()
+                        .map_err(|e| errors::arg_err(format!("out: q is not writable: {e}")))?;
                     let mut sw = sa.try_readwrite().map_err(|e| {
-                        PyValueError::new_err(format!("out: status is not writable: {e}"))
+                        errors::arg_err(format!("out: status is not writable: {e}"))
                     })?;
                     let qs = qw
                         .as_slice_mut()
-                        .map_err(|_| PyValueError::new_err("out: q must be C-contiguous"))?;
+                        .map_err(|_| errors::arg_err("out: q must be C-contiguous"))?;
                     let ss = sw
                         .as_slice_mut()
-                        .map_err(|_| PyValueError::new_err("out: status must be C-contiguous"))?;
+                        .map_err(|_| errors::arg_err("out: status must be C-contiguous"))?;
                     bad = solve(qs, ss)?;
                 }
                 (qa.into_any(), sa.into_any())
             }
             _ => {
-                return Err(PyValueError::new_err(
+                return Err(errors::arg_err(
                     "out: give both q_out and status_out, or neither",
                 ));
             }
@@ -505,10 +568,10 @@ impl PyKinematics {
         solve: impl Fn(&[f64]) -> Result<hsl_kin::IkSolutions<N, B>, KinError> + Sync,
     ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let n = t.len() / W;
-        let mut q = vec![0.0; n * B * N];
-        let mut within = vec![false; n * B];
-        let mut count = vec![0u8; n];
-        let mut status = vec![0u8; n];
+        let mut q = zeroed::<f64>(n, B * N, "all branches")?;
+        let mut within = zeroed::<bool>(n, B, "all branches")?;
+        let mut count = zeroed::<u8>(n, 1, "all branches")?;
+        let mut status = zeroed::<u8>(n, 1, "all branches")?;
         py.detach(|| {
             for (i, ti) in t.chunks_exact(W).enumerate() {
                 match solve(ti) {

@@ -25,5 +25,6 @@ fn _hsl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::_sim_from_pickle, m)?)?;
     m.add_class::<sim::PyRecorder>()?;
     m.add_function(wrap_pyfunction!(errors::_error_samples, m)?)?;
+    m.add_function(wrap_pyfunction!(errors::_error_variants, m)?)?;
     Ok(())
 }

@@ -12,7 +12,6 @@ use hsl_sim::rapier3d_f64::math::{Pose, Rotation, Vector};
 use hsl_sim::record::{Recorder, RecorderOptions};
 use hsl_sim::{BodyRef, JointRef, Model, SimOptions, Wrench, WrenchFrame};
 use numpy::{PyArray1, PyArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 
@@ -80,7 +79,7 @@ fn wrench_frame(frame: &str) -> PyResult<WrenchFrame> {
     match frame {
         "world" => Ok(WrenchFrame::World),
         "body" => Ok(WrenchFrame::Body),
-        _ => Err(PyValueError::new_err(format!(
+        _ => Err(errors::arg_err(format!(
             "frame: expected 'world' or 'body', got {frame:?}"
         ))),
     }
@@ -125,7 +124,7 @@ fn ticks_unit(unit: &str) -> PyResult<bool> {
     match unit {
         "rad" => Ok(false),
         "ticks" => Ok(true),
-        _ => Err(PyValueError::new_err(format!(
+        _ => Err(errors::arg_err(format!(
             "unit: expected 'rad' or 'ticks', got {unit:?}"
         ))),
     }
@@ -226,7 +225,7 @@ impl PySim {
     ) -> PyResult<()> {
         let r = if ticks {
             if value.fract() != 0.0 || !value.is_finite() {
-                return Err(PyValueError::new_err(format!(
+                return Err(errors::arg_err(format!(
                     "goal {value} ticks: expected an integer 0..=4095"
                 )));
             }
@@ -323,15 +322,32 @@ impl PySim {
         let ticks = ticks_unit(unit)?;
         let n = self.model().num_joints();
         if values.len() != n {
-            return Err(PyValueError::new_err(format!(
+            return Err(errors::arg_err(format!(
                 "values: expected {n} goals, got {}",
                 values.len()
             )));
         }
-        for (k, v) in values.into_iter().enumerate() {
-            self.set_goal_index(py, self.order[k], v, ticks)?;
-        }
-        Ok(())
+        // In model order, applied at once: a bad entry (NaN, out of range, not an integer tick)
+        // changes no goal.
+        let r = if ticks {
+            let mut t = vec![0_i64; n];
+            for (k, v) in values.into_iter().enumerate() {
+                if v.fract() != 0.0 || !v.is_finite() {
+                    return Err(errors::arg_err(format!(
+                        "values[{k}]: goal {v} ticks: expected an integer 0..=4095"
+                    )));
+                }
+                t[self.order[k]] = v as i64;
+            }
+            self.sim.set_goals_ticks(&t)
+        } else {
+            let mut q = vec![0.0; n];
+            for (k, v) in values.into_iter().enumerate() {
+                q[self.order[k]] = v;
+            }
+            self.sim.set_goals_rad(&q)
+        };
+        r.map_err(|e| errors::sim_err(py, &e))
     }
 
     /// Starts recording every `every`-th step to the MCAP file at `path` (ROS 2 profile); returns the
@@ -822,7 +838,7 @@ impl PySim {
         let w = wrench(py, force, torque, point, frame)?;
         let r = match (duration, steps) {
             (Some(_), Some(_)) => {
-                return Err(PyValueError::new_err(
+                return Err(errors::arg_err(
                     "give either duration [s] or steps, not both",
                 ));
             }

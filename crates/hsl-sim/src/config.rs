@@ -41,7 +41,7 @@ pub const BUILTIN_SOURCE: &str = "<builtin>/assets/robots/mrl_hsl/robot.toml";
 pub const DEFAULT_SERVO_MODEL: &str = "MX-106";
 
 /// Errors of reading or validating a robot configuration.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, thiserror::Error, strum::IntoStaticStr, strum::VariantNames)]
 #[non_exhaustive]
 pub enum ConfigError {
     /// The file could not be read.

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 ///
 /// Loader variants name the file and the URDF element; runtime variants name the body or joint.
 #[non_exhaustive]
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, thiserror::Error, strum::IntoStaticStr, strum::VariantNames)]
 pub enum SimError {
     /// A file could not be read (missing, unreadable).
     #[error("cannot read {path}: {source}")]

@@ -1149,6 +1149,32 @@ impl Sim {
         Ok(())
     }
 
+    /// Sets the goal of every servo-driven joint in ticks (0..=4095), model order (the entries of
+    /// passive joints are ignored). Atomic like [`Sim::set_goals_rad`]: a slice of the wrong length
+    /// or one goal out of range changes no goal at all.
+    pub fn set_goals_ticks(&mut self, ticks: &[i64]) -> Result<(), SimError> {
+        let n = self.model.num_joints();
+        if ticks.len() != n {
+            return Err(SimError::WrongLength {
+                what: "goal positions [ticks]",
+                expected: n,
+                found: ticks.len(),
+            });
+        }
+        let mut staged = Vec::with_capacity(n);
+        for (i, &t) in ticks.iter().enumerate() {
+            if let Some(s) = self.servo(i) {
+                let mut s = s.clone();
+                s.registers_mut().set_goal_position(t)?;
+                staged.push((i, s));
+            }
+        }
+        for (i, s) in staged {
+            self.servos.servos[i] = Some(s);
+        }
+        Ok(())
+    }
+
     /// Turns torque on or off on every servo (off: the joints swing freely with only the
     /// passive friction of the gear train).
     pub fn set_torque_enable_all(&mut self, on: bool) {

@@ -214,6 +214,24 @@ fn set_goals_checks_the_length_and_is_atomic() {
     for (a, b) in sim.goals_rad().iter().zip(&g) {
         assert!((a - b).abs() < 2e-3, "{a} vs {b} (one tick is 1.5 mrad)");
     }
+    // The same in ticks: a short slice or one tick out of range changes no goal.
+    let g1 = sim.goals_rad();
+    assert!(matches!(
+        sim.set_goals_ticks(&vec![2100; n - 1]).unwrap_err(),
+        SimError::WrongLength { .. }
+    ));
+    let mut t = vec![2100_i64; n];
+    t[n - 1] = 5000;
+    let e = sim.set_goals_ticks(&t).unwrap_err();
+    assert!(e.to_string().contains("5000"), "{e}");
+    assert_eq!(sim.goals_rad(), g1, "a refused tick write changed a goal");
+    t[n - 1] = 2100;
+    sim.set_goals_ticks(&t).unwrap();
+    assert!(
+        sim.goals_rad()
+            .iter()
+            .all(|&q| (q - 52.0 * std::f64::consts::TAU / 4096.0).abs() < 1e-12)
+    );
 }
 
 #[test]

@@ -11,6 +11,8 @@ from typing import Any, Optional
 
 import numpy as np
 
+from .._hsl import ArgumentError
+
 from . import geometry
 from .recording import FEET, JointSeries, Recording, load
 
@@ -324,9 +326,9 @@ class Viewer:
     def __init__(self, sim: Any, port: int = 8080, host: str = "127.0.0.1", rate: float = 30.0,
                  plots: bool = True, window: float = 10.0, budget: Optional[float] = 0.05) -> None:
         if not rate > 0:
-            raise ValueError(f"rate {rate}: frames per second must be positive")
+            raise ArgumentError(f"rate {rate}: frames per second must be positive")
         if budget is not None and not 0 < budget <= 1:
-            raise ValueError(f"budget {budget}: a share of the time in (0, 1]")
+            raise ArgumentError(f"budget {budget}: a share of the time in (0, 1]")
         self.sim = sim
         self.rate = float(rate)
         self.budget = budget

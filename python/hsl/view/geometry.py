@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from .._hsl import ArgumentError, HslError
+
 Entity = dict[str, Any]
 
 DEFAULT_COLOR = (0.6, 0.6, 0.6, 1.0)
@@ -27,7 +29,7 @@ DEFAULT_COLOR = (0.6, 0.6, 0.6, 1.0)
 _STL_RECORD = np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
 
 
-class MeshFormatError(ValueError):
+class MeshFormatError(HslError, ValueError):
     """Bytes that are not a mesh this viewer reads (binary or ASCII STL)."""
 
 
@@ -113,9 +115,12 @@ def from_scene_update(msg: Any, where: str) -> tuple[list[Entity], list[str]]:
 def _floats(s: str | None, n: int, default: float) -> np.ndarray:
     if not s:
         return np.full(n, default)
-    v = [float(x) for x in s.split()]
+    try:
+        v = [float(x) for x in s.split()]
+    except ValueError:
+        raise ArgumentError(f"expected {n} numbers, got {s!r}") from None
     if len(v) != n:
-        raise ValueError(f"expected {n} numbers, got {s!r}")
+        raise ArgumentError(f"expected {n} numbers, got {s!r}")
     return np.array(v)
 
 

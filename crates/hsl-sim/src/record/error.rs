@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 /// Errors of the MCAP recorder.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, thiserror::Error, strum::IntoStaticStr, strum::VariantNames)]
 #[non_exhaustive]
 pub enum RecordError {
     /// The output file could not be created (missing folder, no permission, ...).

@@ -1,7 +1,7 @@
 //! Errors of the raw sensor conversions.
 
 /// Errors of the raw sensor conversions.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error, strum::IntoStaticStr, strum::VariantNames)]
 #[non_exhaustive]
 pub enum SensorRawError {
     /// No FSR foot of that name in the configuration.

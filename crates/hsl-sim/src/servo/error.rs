@@ -1,7 +1,7 @@
 //! Errors of the servo model.
 
 /// Errors of the servo model.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error, strum::IntoStaticStr, strum::VariantNames)]
 #[non_exhaustive]
 pub enum ServoError {
     /// A register write is outside the register's range.
