@@ -168,6 +168,9 @@ class RegisterOutOfRangeError(ServoError, ValueError):
 class GoalAngleOutOfRangeError(ServoError, ValueError):
     """A goal angle [rad] outside 0..4095 ticks."""
 
+class GoalNotFiniteError(ServoError, ValueError):
+    """A goal angle that is NaN or infinite (nothing was written)."""
+
 class InvalidAngleLimitsError(ServoError, ValueError):
     """Servo angle limits the model cannot use (CW above CCW, or both 0: wheel mode)."""
 
@@ -589,15 +592,19 @@ class Sim:
         ``force`` (3,) [N], ``torque`` (3,) about the sole origin [N m], ``cop`` (2,) [m] (NaN without
         load), ``points`` (k, 3) [m], ``point_forces`` (k, 3) [N]. ``UnknownFootError`` otherwise."""
     def step(self, n: int = 1) -> None:
-        """Advances ``n`` steps of ``dt`` (GIL released). Raises DivergedError on divergence."""
+        """Advances ``n`` steps of ``dt`` (GIL released). Raises DivergedError on divergence, ArgumentError
+        for ``n`` < 0. Ctrl-C interrupts a long call (KeyboardInterrupt; the steps done are kept)."""
     def reset(self, seed: Optional[int] = None) -> None:
         """Back to the initial state; ``seed`` None keeps the current seed."""
     def joint(self, key: _JointKey) -> Joint:
         """The joint named ``key`` or with Dynamixel ID ``key``."""
     def set_goal(self, key: _JointKey, value: float, unit: str = "rad") -> None:
-        """Sets one joint's goal position, ``unit`` "rad" [rad] or "ticks" [0..4095]."""
+        """Sets one joint's goal position, ``unit`` "rad" [rad] or "ticks" [0..4095], clamped to the servo's
+        CW/CCW angle limits (at power-on the joint's range) as the firmware clamps it. GoalNotFiniteError
+        for NaN, GoalAngleOutOfRangeError / RegisterOutOfRangeError outside the servo's 0..4095 ticks."""
     def set_goals(self, values: npt.ArrayLike, unit: str = "rad") -> None:
-        """Sets every joint's goal position from an (n,) array in ID order."""
+        """Sets every joint's goal position from an (n,) array in ID order, each as ``set_goal`` does.
+        Atomic: one bad entry raises and changes no goal."""
     def frame_pose(self, name: str) -> _F64:
         """``world_from_frame`` (4, 4) [m] of a URDF link or fixed frame (``chest``, ``r_sole``,
         ``imu``, ...) (a copy). Raises KeyError for an unknown name."""

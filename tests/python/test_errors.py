@@ -58,6 +58,7 @@ EXPECTED = {
     ("sim", "Servo.RegisterOutOfRange"): "RegisterOutOfRangeError",
     ("sim", "Servo.GoalAngleOutOfRange"): "GoalAngleOutOfRangeError",
     ("sim", "Servo.InvalidAngleLimits"): "InvalidAngleLimitsError",
+    ("sim", "Servo.NonFiniteGoal"): "GoalNotFiniteError",
     ("sim", "Servo.UnknownModel"): "UnknownServoError",
     ("sim", "Servo.InvalidParameter"): "ServoInvalidParameterError",
     ("sim", "SensorRaw.UnknownFoot"): "UnknownFootError",

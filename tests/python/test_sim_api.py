@@ -86,7 +86,11 @@ def test_angle_limits_clamp_goals_and_the_joint_stops_there():
     # 300 ticks below.
     sim = hsl.Sim(fixed_base=True, noise=False)
     s = sim.servo("l_elbow")
-    assert (s.cw_angle_limit, s.ccw_angle_limit) == (0, 4095)
+    # At power-on the limits are the joint's range in ticks, rounded inward.
+    lo, hi = sim.joint("l_elbow").limits
+    tick = 2 * np.pi / 4096
+    assert (s.cw_angle_limit, s.ccw_angle_limit) == (int(np.ceil(2048 + lo / tick)), int(np.floor(2048 + hi / tick)))
+    assert (s.cw_angle_limit, s.ccw_angle_limit) == (399, 2048)
     s.write(6, 1948)  # CW angle limit by address (MX 1.0 table)
     s.goal_position = 1748
     assert s.goal_position == 1948
@@ -95,7 +99,7 @@ def test_angle_limits_clamp_goals_and_the_joint_stops_there():
     assert abs(sim.joint("l_elbow").q + 100 * 2 * np.pi / 4096) < 4 * 2 * np.pi / 4096
     with pytest.raises(hsl.InvalidAngleLimitsError, match="l_elbow"):
         s.ccw_angle_limit = 1900  # below the CW limit
-    assert s.ccw_angle_limit == 4095
+    assert s.ccw_angle_limit == 2048
     s.cw_angle_limit = 0
     with pytest.raises(hsl.InvalidAngleLimitsError, match="wheel mode"):
         s.ccw_angle_limit = 0  # with the CW limit 0: both 0
@@ -353,7 +357,7 @@ def test_set_goals_is_atomic():
     sim = hsl.Sim(noise=False)
     before = sim.goal_ticks.copy()
     for values, unit, exc in [
-        (np.r_[np.full(19, 0.1), np.nan], "rad", hsl.SimError),
+        (np.r_[np.full(19, 0.1), np.nan], "rad", hsl.GoalNotFiniteError),
         (np.r_[np.full(19, 0.1), 10.0], "rad", hsl.GoalAngleOutOfRangeError),
         (np.r_[np.full(19, 2100), 5000], "ticks", hsl.RegisterOutOfRangeError),
         (np.r_[np.full(19, 2100), 2100.5], "ticks", hsl.ArgumentError),
@@ -361,5 +365,78 @@ def test_set_goals_is_atomic():
         with pytest.raises(exc):
             sim.set_goals(values, unit=unit)
         np.testing.assert_array_equal(sim.goal_ticks, before, err_msg=f"{unit}: {values[-1]}")
-    sim.set_goals(np.full(20, 2100.0), unit="ticks")
-    assert (sim.goal_ticks == 2100).all()
+    mid = sim.joint_limits.mean(axis=1)  # inside every joint's range (the angle limits)
+    sim.set_goals(mid)
+    np.testing.assert_allclose(sim.goal, mid, atol=np.pi / 4096)
+
+
+def test_integer_arguments_out_of_range_are_argument_errors(tmp_path):
+    sim = hsl.Sim(noise=False)
+    for call, what in [
+        (lambda: sim.step(-1), "n = -1"),
+        (lambda: sim.step(10**30), "n = 1000000000000000000000000000000"),
+        (lambda: sim.reset(seed=-1), "seed = -1"),
+        (lambda: hsl.Sim(seed=-3), "seed = -3"),
+        (lambda: sim.apply_wrench("chest", [1.0, 0, 0], steps=-2), "steps = -2"),
+    ]:
+        with pytest.raises(hsl.ArgumentError, match=what):
+            call()
+    assert sim.step_count == 0
+    with pytest.raises(TypeError):
+        sim.step("ten")
+    # every=0 is refused before the file exists.
+    path = tmp_path / "every0.mcap"
+    with pytest.raises(hsl.RecordInvalidOptionError, match="every"):
+        sim.record(path, every=0)
+    assert not path.exists()
+    sim.step(np.int64(3))  # numpy integers are integers
+    assert sim.step_count == 3
+
+
+def test_ctrl_c_interrupts_a_long_step_and_keeps_the_steps_done():
+    import os
+    import signal
+    import threading
+    import time
+
+    sim = hsl.Sim(noise=False)
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    t0 = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            sim.step(10**12)
+    finally:
+        timer.cancel()
+    # A functional bound, not a timing one: without the signal checks the call would run for years.
+    assert time.monotonic() - t0 < 60
+    done = sim.step_count
+    assert 0 < done < 10**12
+    assert sim.time == pytest.approx(done * sim.dt)
+    sim.step(1)  # the simulation goes on
+    assert sim.step_count == done + 1
+
+
+def test_goals_beyond_the_joint_range_are_clamped_to_it_as_the_firmware_does():
+    # The servos' CW/CCW angle limits are the robot's joint ranges (the URDF limits, rounded inward to
+    # whole ticks), as a team sets them in the servos' EEPROM: a goal beyond is clamped to the limit.
+    sim = hsl.Sim(noise=False, fixed_base=True)
+    tick = 2 * np.pi / 4096
+    knee = sim.servo("l_knee")
+    lo, hi = sim.joint("l_knee").limits
+    assert hi == pytest.approx(2.0944, abs=1e-3)  # 120 deg
+    sim.set_goal("l_knee", 3.0)
+    g = sim.joint("l_knee").goal
+    assert hi - tick <= g <= hi, (g, hi)
+    assert sim.joint("l_knee").goal_ticks in (knee.cw_angle_limit, knee.ccw_angle_limit)
+    sim.set_goal("l_knee", lo - 1.0)
+    assert lo <= sim.joint("l_knee").goal <= lo + tick
+    # The joint goes there and stops at the limit (a fixed chest, the leg hanging).
+    sim.set_goal("l_knee", 3.0)
+    sim.step(int(1.5 / sim.dt))
+    # At P 32 the hanging shank sags 0.13 rad below the goal; it never passes the limit.
+    assert hi - 0.2 < sim.joint("l_knee").q <= hi + 0.005, sim.joint("l_knee").q
+    # A NaN goal is its own error, with a message that makes sense.
+    with pytest.raises(hsl.GoalNotFiniteError, match="not a finite angle") as e:
+        sim.set_goal("l_knee", float("nan"))
+    assert "9223372036854775807" not in str(e.value)

@@ -112,6 +112,7 @@ exceptions! {
     Servo = "ServoError": Sim, None, "A servo model error.";
     RegisterOutOfRange = "RegisterOutOfRangeError": Servo, Value, "A value written to a servo register is out of its range.";
     GoalAngleOutOfRange = "GoalAngleOutOfRangeError": Servo, Value, "A goal angle [rad] outside the servo's 0..4095 ticks.";
+    GoalNotFinite = "GoalNotFiniteError": Servo, Value, "A goal angle that is NaN or infinite (nothing was written).";
     InvalidAngleLimits = "InvalidAngleLimitsError": Servo, Value, "Servo angle limits the model cannot use (CW above CCW, or both 0: wheel mode).";
     UnknownServo = "UnknownServoError": Servo, Value, "A servo model that is not in the configuration.";
     ServoInvalidParameter = "ServoInvalidParameterError": Servo, Value, "A servo parameter out of range.";
@@ -211,6 +212,29 @@ pub fn err(py: Python<'_>, e: Exc, msg: String) -> PyErr {
 pub fn arg_err(msg: impl Into<String>) -> PyErr {
     let msg = msg.into();
     Python::attach(|py| err(py, Exc::Argument, msg))
+}
+
+/// A non-negative integer argument (a step count, a seed, `every`) from any Python integer: a negative or
+/// too large value is an `hsl.ArgumentError` naming `what` (pyo3's own conversion raises a bare
+/// `OverflowError` without the argument). Not an integer at all stays a `TypeError`.
+pub fn u64_arg(v: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
+    let py = v.py();
+    let i: i128 = match v.extract() {
+        Ok(i) => i,
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(py) => {
+            return Err(arg_err(format!(
+                "{what} = {v}: expected an integer 0..={}",
+                u64::MAX
+            )));
+        }
+        Err(e) => return Err(e),
+    };
+    u64::try_from(i).map_err(|_| {
+        arg_err(format!(
+            "{what} = {i}: expected an integer 0..={}",
+            u64::MAX
+        ))
+    })
 }
 
 /// An `OSError`-derived error with errno, message and file name, so that `err.filename` works.
@@ -436,6 +460,7 @@ fn servo_class(e: &hsl_sim::ServoError) -> Exc {
         V::RegisterOutOfRange { .. } => Exc::RegisterOutOfRange,
         V::GoalAngleOutOfRange { .. } => Exc::GoalAngleOutOfRange,
         V::InvalidAngleLimits { .. } => Exc::InvalidAngleLimits,
+        V::NonFiniteGoal { .. } => Exc::GoalNotFinite,
         V::UnknownModel { .. } => Exc::UnknownServo,
         V::InvalidParameter { .. } => Exc::ServoInvalidParameter,
         _ => Exc::Servo,
@@ -779,6 +804,13 @@ pub fn sim_samples() -> Vec<(&'static str, hsl_sim::SimError)> {
                 q: 4.0,
                 ticks: 4717,
                 max: 4095,
+            },
+        ),
+        (
+            "Servo.NonFiniteGoal",
+            V::NonFiniteGoal {
+                joint: "j".into(),
+                q: f64::NAN,
             },
         ),
         (

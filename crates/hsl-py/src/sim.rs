@@ -119,6 +119,11 @@ fn shaped<'py, T: numpy::Element>(
     Ok(PyArray1::from_vec(py, v).reshape(shape)?.into_any())
 }
 
+/// A `seed` argument: any Python integer 0..=2^64-1 (an `ArgumentError` otherwise), `None` for 0.
+fn seed_arg(seed: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
+    seed.map_or(Ok(0), |s| errors::u64_arg(s, "seed"))
+}
+
 /// The unit of a goal: `"rad"` or `"ticks"`.
 fn ticks_unit(unit: &str) -> PyResult<bool> {
     match unit {
@@ -247,14 +252,15 @@ impl PySim {
     /// model's); `noise=False` gives exact sensor readings; `fixed_base=True` holds the chest fixed in
     /// the world (bench tests).
     #[new]
-    #[pyo3(signature = (seed=0, dt=None, noise=true, fixed_base=false))]
+    #[pyo3(signature = (seed=None, dt=None, noise=true, fixed_base=false))]
     fn new(
         py: Python<'_>,
-        seed: u64,
+        seed: Option<&Bound<'_, PyAny>>,
         dt: Option<f64>,
         noise: bool,
         fixed_base: bool,
     ) -> PyResult<Self> {
+        let seed = seed_arg(seed)?;
         let origin = Origin {
             urdf: None,
             dt,
@@ -269,16 +275,17 @@ impl PySim {
     /// A robot from a URDF file and optionally its robot.toml configuration (the documented defaults
     /// otherwise: every joint an MX-106, IDs in URDF order). Meshes resolve against the URDF's folder.
     #[staticmethod]
-    #[pyo3(signature = (path, config=None, seed=0, dt=None, noise=true, fixed_base=false))]
+    #[pyo3(signature = (path, config=None, seed=None, dt=None, noise=true, fixed_base=false))]
     fn from_urdf(
         py: Python<'_>,
         path: PathBuf,
         config: Option<PathBuf>,
-        seed: u64,
+        seed: Option<&Bound<'_, PyAny>>,
         dt: Option<f64>,
         noise: bool,
         fixed_base: bool,
     ) -> PyResult<Self> {
+        let seed = seed_arg(seed)?;
         // Absolute paths, so that an unpickled copy finds the files from any working directory.
         let abs = |p: PathBuf| std::path::absolute(&p).unwrap_or(p);
         let origin = Origin {
@@ -293,16 +300,40 @@ impl PySim {
     }
 
     /// Advances `n` steps of `dt` with the GIL released. Raises `DivergedError` on divergence.
-    #[pyo3(signature = (n=1))]
-    fn step(&mut self, py: Python<'_>, n: usize) -> PyResult<()> {
-        let sim = &mut self.sim;
-        py.detach(|| sim.step(n))
-            .map_err(|e| errors::sim_err(py, &e))
+    /// Interruptible: every ~10 ms of work it returns to Python for its signal handlers, so Ctrl-C
+    /// (`KeyboardInterrupt`) stops a long call; the steps already done are kept (`step_count`).
+    #[pyo3(signature = (n=None))]
+    fn step(&mut self, py: Python<'_>, n: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        const SLICE: std::time::Duration = std::time::Duration::from_millis(10);
+        let mut left = n.map_or(Ok(1), |n| errors::u64_arg(n, "n"))?;
+        while left > 0 {
+            let sim = &mut self.sim;
+            let done = py
+                .detach(|| -> Result<u64, hsl_sim::SimError> {
+                    let t0 = std::time::Instant::now();
+                    let mut k = 0;
+                    while k < left {
+                        sim.step(1)?;
+                        k += 1;
+                        if k % 8 == 0 && t0.elapsed() >= SLICE {
+                            break;
+                        }
+                    }
+                    Ok(k)
+                })
+                .map_err(|e| errors::sim_err(py, &e))?;
+            left -= done;
+            if left > 0 {
+                py.check_signals()?;
+            }
+        }
+        Ok(())
     }
 
     /// Back to the initial state; `seed=None` keeps the current seed.
     #[pyo3(signature = (seed=None))]
-    fn reset(&mut self, py: Python<'_>, seed: Option<u64>) -> PyResult<()> {
+    fn reset(&mut self, py: Python<'_>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let seed = seed.map(|s| errors::u64_arg(s, "seed")).transpose()?;
         let s = seed.unwrap_or(self.sim.seed());
         self.sim.reset(s).map_err(|e| errors::sim_err(py, &e))
     }
@@ -353,14 +384,25 @@ impl PySim {
     /// Starts recording every `every`-th step to the MCAP file at `path` (ROS 2 profile); returns the
     /// `Recorder`, a context manager whose exit (or `close()`) finishes the file. An existing file is
     /// refused unless `overwrite`. A recording already attached is finished once the new file exists.
-    #[pyo3(signature = (path, every=1, overwrite=false))]
+    /// `every` is an integer >= 1 (`RecordInvalidOptionError` otherwise, before the file is made).
+    #[pyo3(signature = (path, every=None, overwrite=false))]
     fn record(
         slf: Bound<'_, Self>,
         path: PathBuf,
-        every: u64,
+        every: Option<&Bound<'_, PyAny>>,
         overwrite: bool,
     ) -> PyResult<PyRecorder> {
         let py = slf.py();
+        let every = every.map_or(Ok(1), |e| errors::u64_arg(e, "every"))?;
+        if every == 0 {
+            let e = hsl_sim::SimError::Record(hsl_sim::RecordError::InvalidOption {
+                path: path.clone(),
+                name: "every",
+                value: 0.0,
+                reason: "an integer >= 1 (record every step: 1)",
+            });
+            return Err(errors::sim_err(py, &e));
+        }
         {
             let mut this = slf.try_borrow_mut()?;
             let options = RecorderOptions {
@@ -833,8 +875,9 @@ impl PySim {
         point: Option<Vec<f64>>,
         frame: &str,
         duration: Option<f64>,
-        steps: Option<u64>,
+        steps: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<u64> {
+        let steps = steps.map(|s| errors::u64_arg(s, "steps")).transpose()?;
         let w = wrench(py, force, torque, point, frame)?;
         let r = match (duration, steps) {
             (Some(_), Some(_)) => {

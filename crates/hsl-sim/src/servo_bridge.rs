@@ -31,6 +31,12 @@ impl ServoBank {
                 params.supply_voltage = v;
             }
             let mut s = Servo::new(params)?;
+            // The EEPROM angle limits as a team sets them on its robot: the joint's range (the URDF
+            // limits, in ticks, rounded inward), so a goal beyond the range is clamped to it as the
+            // firmware clamps it. A joint without limits keeps the factory 0..4095.
+            if let Some((cw, ccw)) = j.limits.and_then(|l| angle_limits(&s, l)) {
+                s.registers_mut().set_angle_limits(cw, ccw)?;
+            }
             // Power on with torque enabled, holding the zero pose.
             s.registers_mut().set_torque_enable(true);
             s.set_goal_rad(0.0)?;
@@ -53,4 +59,19 @@ impl ServoBank {
             }
         }
     }
+}
+
+/// The CW/CCW angle limit registers [ticks] of a joint range `(lower, upper)` [rad]: the range's ends in
+/// ticks rounded inward (the goal never leaves the range), within 0..=4095. `None` for a range that
+/// maps to less than one tick or is not finite.
+fn angle_limits(s: &Servo, (lower, upper): (f64, f64)) -> Option<(u16, u16)> {
+    let map = &s.params().tick_map;
+    let (a, b) = (map.ticks_from_rad(lower), map.ticks_from_rad(upper));
+    if !(a.is_finite() && b.is_finite()) {
+        return None;
+    }
+    let max = f64::from(crate::servo::POSITION_MAX);
+    let cw = a.min(b).ceil().clamp(0.0, max);
+    let ccw = a.max(b).floor().clamp(0.0, max);
+    (cw < ccw).then_some((cw as u16, ccw as u16))
 }

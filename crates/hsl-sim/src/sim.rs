@@ -1232,7 +1232,8 @@ impl Sim {
     /// `/servo/present`, `/imu`, `/imu/raw`, `/imu/truth`, per foot the true wrench, the FSR counts
     /// and forces and the centre of pressure), and before every step the command registers written
     /// since the last one (`/servo/command`, `/joint_commands`). See [`crate::record`] for the
-    /// topics, units and time stamps.
+    /// topics, units and time stamps. `every = 0` is a [`crate::RecordError::InvalidOption`] (the
+    /// recorder is dropped).
     pub fn attach_recorder(&mut self, recorder: Recorder, every: u64) -> Result<(), SimError> {
         self.recorder = Some(SimRecording::attach(self, recorder, every)?);
         Ok(())

@@ -400,3 +400,40 @@ fn protocol_2_bus_the_1_0_boards_are_silent() {
     .unwrap_err();
     assert!(err.to_string().contains("dxl_power"), "{err}");
 }
+
+/// The servos' EEPROM angle limits read over the bus are the ones the servo model clamps to: the robot's joint
+/// ranges in ticks (`ServoBank`), not the factory 0..4095, in both protocols' tables.
+#[test]
+fn power_on_angle_limits_on_the_bus_are_the_joint_ranges() {
+    for protocol in [Protocol::V1, Protocol::V2] {
+        let (mut sim, mut bus) = setup(BusOptions {
+            protocol,
+            ..BusOptions::default()
+        });
+        let j = sim.model().joint_index("l_knee").unwrap();
+        let id = sim.model().config.joint("l_knee").unwrap().id;
+        let (lo, hi) = sim.model().description.joints[j].limits.unwrap();
+        let regs = sim.servo(j).unwrap().registers();
+        let (cw, ccw) = (regs.cw_angle_limit(), regs.ccw_angle_limit());
+        let tick = std::f64::consts::TAU / 4096.0;
+        let (a, b) = (2048.0 + lo / tick, 2048.0 + hi / tick);
+        assert_eq!(
+            (f64::from(cw), f64::from(ccw)),
+            (a.min(b).ceil().max(0.0), a.max(b).floor().min(4095.0)),
+            "l_knee range [{lo}, {hi}] rad"
+        );
+        assert!(ccw < 4095 || cw > 0, "not the factory whole turn");
+        let table = bus.bus().device(id).unwrap().table();
+        let names = match protocol {
+            Protocol::V1 => ("cw_angle_limit", "ccw_angle_limit"),
+            Protocol::V2 => ("min_position_limit", "max_position_limit"),
+        };
+        assert_eq!(table.get(names.0).unwrap(), i64::from(cw), "{protocol:?}");
+        assert_eq!(table.get(names.1).unwrap(), i64::from(ccw), "{protocol:?}");
+        if protocol == Protocol::V1 {
+            // Over the wire: READ addresses 6..9.
+            let r = read1(&mut sim, &mut bus, id, 6, 4);
+            assert_eq!((u16le(&r[0..2]), u16le(&r[2..4])), (cw, ccw));
+        }
+    }
+}

@@ -421,6 +421,13 @@ fn joint_held_against_its_limit_rests_on_it() {
         let k = model.joint_index(name).unwrap();
         let (lo, hi) = model.description.joints[k].limits.unwrap();
         let goal = if upper { hi + 0.3 } else { lo - 0.3 };
+        // The servo's angle limits are the joint's range at power-on (a goal beyond is clamped to
+        // it); opened to the factory whole turn, the servo pushes the joint into its stop.
+        sim.servo_mut(k)
+            .unwrap()
+            .registers_mut()
+            .set_angle_limits(0, 4095)
+            .unwrap();
         sim.set_goal_rad(name, goal).unwrap();
         let (mut over, mut over_rest) = (0.0f64, 0.0f64);
         let (mut v_sum, mut v_peak, mut count) = (0.0, 0.0f64, 0);

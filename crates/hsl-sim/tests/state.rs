@@ -211,10 +211,18 @@ fn set_goals_checks_the_length_and_is_atomic() {
     assert_eq!(sim.goals_rad(), g0, "a refused write changed a goal");
     g[n - 1] = 0.1;
     sim.set_goals_rad(&g).unwrap();
-    for (a, b) in sim.goals_rad().iter().zip(&g) {
-        assert!((a - b).abs() < 2e-3, "{a} vs {b} (one tick is 1.5 mrad)");
+    for (i, (a, b)) in sim.goals_rad().iter().zip(&g).enumerate() {
+        // The goal, or the end of the joint's range where 0.1 rad is beyond it (the angle limits
+        // clamp, rounded inward by up to a tick).
+        let (lo, hi) = sim.model().description.joints[i].limits.unwrap();
+        let b = b.clamp(lo, hi);
+        assert!(
+            (a - b).abs() < 2e-3,
+            "joint {i}: {a} vs {b} (one tick is 1.5 mrad)"
+        );
     }
-    // The same in ticks: a short slice or one tick out of range changes no goal.
+    // The same in ticks: a short slice or one tick out of range changes no goal. (Goals within
+    // every joint's range: the angle limits clamp the others.)
     let g1 = sim.goals_rad();
     assert!(matches!(
         sim.set_goals_ticks(&vec![2100; n - 1]).unwrap_err(),
@@ -227,11 +235,12 @@ fn set_goals_checks_the_length_and_is_atomic() {
     assert_eq!(sim.goals_rad(), g1, "a refused tick write changed a goal");
     t[n - 1] = 2100;
     sim.set_goals_ticks(&t).unwrap();
-    assert!(
-        sim.goals_rad()
-            .iter()
-            .all(|&q| (q - 52.0 * std::f64::consts::TAU / 4096.0).abs() < 1e-12)
-    );
+    for (i, &g) in sim.goals_rad().iter().enumerate() {
+        // 52 ticks, or the end of the joint's range where that is beyond it (the limits clamp).
+        let (lo, hi) = sim.model().description.joints[i].limits.unwrap();
+        let want = (52.0 * std::f64::consts::TAU / 4096.0).clamp(lo, hi);
+        assert!((g - want).abs() < 2e-3, "joint {i}: {g} vs {want}");
+    }
 }
 
 #[test]

@@ -303,6 +303,7 @@ impl SimBus {
                 let device = self.bus.device_mut(id).expect("the device is on the bus");
                 let table = device.table_mut();
                 refresh_servo(sim, j, table, self.temperature);
+                eeprom_angle_limits(sim, j, table);
                 table.power_on();
                 if let Some(s) = sim.servo_mut(j) {
                     apply_commands(s, table);
@@ -718,6 +719,23 @@ fn refresh_fsr(sim: &Sim, foot: usize, table: &mut ControlTable) {
         put(table, "fsr_y", i64::from(r.fsr_y));
     }
     put(table, "present_voltage", supply_decivolts(sim));
+}
+
+/// The servo model's angle limits (the robot's joint ranges, see `ServoBank::new`) as the EEPROM values of its
+/// control table, so that the bus reads what the servo clamps to and power-on does not undo them. 2.0 firmware
+/// names them min/max position limit.
+fn eeprom_angle_limits(sim: &Sim, j: usize, table: &mut ControlTable) {
+    let Some(s) = sim.servo(j) else { return };
+    let r = s.registers();
+    let (cw, ccw) = match table.spec().kind {
+        Kind::Servo1 => ("cw_angle_limit", "ccw_angle_limit"),
+        _ => ("min_position_limit", "max_position_limit"),
+    };
+    for (name, v) in [(cw, r.cw_angle_limit()), (ccw, r.ccw_angle_limit())] {
+        // Both tables take 0..=4095 for these; a table without them keeps its own.
+        let stored = table.set_present(name, i64::from(v));
+        debug_assert!(stored.is_ok(), "{name} = {v}: {stored:?}");
+    }
 }
 
 /// Writes a servo's command registers from its control table into the servo model (converted and clamped to the

@@ -54,10 +54,18 @@ impl SimRecording {
         recorder: Recorder,
         every: u64,
     ) -> Result<SimRecording, SimError> {
+        if every == 0 {
+            return Err(SimError::Record(crate::RecordError::InvalidOption {
+                path: recorder.path().to_path_buf(),
+                name: "every",
+                value: 0.0,
+                reason: "an integer >= 1 (record every step: 1)",
+            }));
+        }
         let model = sim.model();
         let mut rec = SimRecording {
             recorder,
-            every: every.max(1),
+            every,
             commands: vec![None; model.num_joints()],
             offset: 0.0,
             last_time: sim.time(),

@@ -145,18 +145,22 @@ impl Servo {
         }
     }
 
-    /// Writes the goal position of a joint angle `q` [rad] (rounded to the nearest tick).
+    /// Writes the goal position of a joint angle `q` [rad] (rounded to the nearest tick), clamped to the
+    /// angle limits as the firmware clamps it. A NaN or infinite `q` is [`ServoError::NonFiniteGoal`], one
+    /// outside the servo's 0..=4095 ticks [`ServoError::GoalAngleOutOfRange`].
     pub fn set_goal_rad(&mut self, q: f64) -> Result<(), ServoError> {
+        if !q.is_finite() {
+            return Err(ServoError::NonFiniteGoal {
+                joint: self.params.joint.clone(),
+                q,
+            });
+        }
         let ticks = self.params.tick_map.ticks_from_rad(q).round();
         if !(ticks >= 0.0 && ticks <= f64::from(POSITION_MAX)) {
             return Err(ServoError::GoalAngleOutOfRange {
                 joint: self.params.joint.clone(),
                 q,
-                ticks: if ticks.is_finite() {
-                    ticks as i64
-                } else {
-                    i64::MAX
-                },
+                ticks: ticks as i64,
                 max: POSITION_MAX.into(),
             });
         }

@@ -34,6 +34,14 @@ pub enum ServoError {
         /// What is wrong.
         reason: &'static str,
     },
+    /// A goal angle that is NaN or infinite (nothing was written).
+    #[error("servo of joint `{joint}`: goal {q} rad is not a finite angle")]
+    NonFiniteGoal {
+        /// The joint the servo drives.
+        joint: String,
+        /// The goal given.
+        q: f64,
+    },
     /// A goal angle maps outside 0..=4095 ticks.
     #[error("servo of joint `{joint}`: goal {q} rad is {ticks} ticks, outside 0..={max} ticks")]
     GoalAngleOutOfRange {

@@ -54,4 +54,5 @@ mod registers;
 pub use dynamixel::{Servo, ServoOutput};
 pub use error::ServoError;
 pub use params::{ServoModelKind, ServoParams};
+pub(crate) use registers::POSITION_MAX;
 pub use registers::{RegisterWriter, Registers, decode_signed_1024, encode_signed_1024};
