@@ -47,7 +47,11 @@ if [ -f pyproject.toml ]; then
     echo "!!!!! the browser tests of hsl.view will SKIP. Install chromium to run them. !!!!!"
   fi
   step "python package with the viewer (pip install .[view]) and pytest"
-  # maturin arrives from PyPI as the build requirement (pyproject.toml); the wheel is built in release.
-  .venv/bin/python -m pip install --quiet --disable-pip-version-check ".[view]"
+  # maturin arrives from PyPI as the build requirement (pyproject.toml). A user's `pip install .` builds
+  # the release profile; here the same pip path builds the dev profile (dependencies at opt-level 3, ours
+  # at 1: see Cargo.toml), which reuses what `cargo test` compiled above instead of a ~9 min release build
+  # from scratch. Same sources, same packaging; only the optimisation flags differ.
+  MATURIN_PEP517_ARGS="--profile dev" \
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check ".[view]"
   .venv/bin/python -m pytest -q tests/python
 fi

@@ -95,13 +95,14 @@ class IkResult(NamedTuple):
     """Result of a nearest-branch IK call.
 
     ``q``: joint angles [rad], ``(N, n)`` (``(n,)`` for a single target). ``ok``: ``(N,)`` bool mask
-    (a bool for a single target), True where ``status == IkStatus.OK``. ``status``: ``(N,)`` uint8
-    :class:`IkStatus` codes (an int for a single target).
+    (a ``bool`` for a single target), True where ``status == IkStatus.OK``. ``status``: ``(N,)`` uint8
+    :class:`IkStatus` codes (an :class:`IkStatus` member for a single target, so its repr names it;
+    it compares equal to its int code).
     """
 
     q: np.ndarray
-    ok: np.ndarray
-    status: np.ndarray
+    ok: Union[np.ndarray, bool]
+    status: Union[np.ndarray, IkStatus]
 
 
 class IkBranches(NamedTuple):
@@ -116,8 +117,8 @@ class IkBranches(NamedTuple):
 
     q: np.ndarray
     within_limits: np.ndarray
-    count: np.ndarray
-    status: np.ndarray
+    count: Union[np.ndarray, int]
+    status: Union[np.ndarray, IkStatus]
 
 
 _default: Optional[Kinematics] = None
@@ -176,14 +177,14 @@ def _on_error(on_error: str) -> bool:
 def _result(q: np.ndarray, status: np.ndarray, single: bool) -> IkResult:
     ok = status == IkStatus.OK
     if single:
-        return IkResult(q[0], bool(ok[0]), int(status[0]))
+        return IkResult(q[0], bool(ok[0]), IkStatus(int(status[0])))
     return IkResult(q, ok, status)
 
 
 def _branches(out: tuple, single: bool) -> IkBranches:
     b = IkBranches(*out)
     if single:
-        return IkBranches(b.q[0], b.within_limits[0], int(b.count[0]), int(b.status[0]))
+        return IkBranches(b.q[0], b.within_limits[0], int(b.count[0]), IkStatus(int(b.status[0])))
     return b
 
 

@@ -93,6 +93,10 @@ def test_single_inputs_give_single_outputs():
     np.testing.assert_allclose(pose[:3, :3], np.eye(3), atol=1e-12)
     r = kin.leg_ik(pose)
     assert r.ok is True and r.status == 0 and r.q.shape == (6,)
+    # A single target's status is the IkStatus member: its repr names it (an IntEnum: == its code).
+    assert r.status is kin.IkStatus.OK and "status=<IkStatus.OK: 0>" in repr(r)
+    far = kin.leg_ik(np.eye(4))
+    assert far.ok is False and isinstance(far.status, kin.IkStatus) and far.status.name in repr(far)
     assert np.abs(r.q).max() < 1e-9
     b = kin.leg_ik_all(pose)
     assert b.q.shape == (8, 6) and isinstance(b.count, int)
