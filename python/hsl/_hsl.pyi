@@ -258,6 +258,10 @@ class SelfCollisionLimitError(SimError, ValueError):
 class EngineFailureError(SimError, RuntimeError):
     """The physics engine failed inside a step (caught); restore a snapshot or reset."""
 
+class MissingSensorError(SimError, LookupError):
+    """A sensor reading of a robot that has no such sensor (the IMU of a URDF whose configuration defines
+    none); ``Sim.has_imu`` tells beforehand."""
+
 class UnknownRegisterError(ServoError, LookupError):
     """A control-table address the servo model does not simulate (or the inside of a multi-byte
     register), or the servo of a passive joint."""
@@ -681,8 +685,13 @@ class Sim:
     def encoder_q(self) -> _F64:
         """(n,) encoder readings as angles [rad] (copy)."""
     @property
+    def has_imu(self) -> bool:
+        """Whether the robot has an IMU (a CM730 frame in its configuration); without one the noisy and raw
+        ``imu_*`` readings raise MissingSensorError."""
+    @property
     def imu_accel(self) -> _F64:
-        """(3,) accelerometer, specific force in the imu frame [m/s^2]; +9.81 on z at rest (copy)."""
+        """(3,) accelerometer, specific force in the imu frame [m/s^2]; +9.81 on z at rest (copy).
+        MissingSensorError without an IMU."""
     @property
     def imu_gyro(self) -> _F64:
         """(3,) gyro, angular velocity in the imu frame [rad/s] (copy)."""

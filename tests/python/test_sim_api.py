@@ -440,3 +440,27 @@ def test_goals_beyond_the_joint_range_are_clamped_to_it_as_the_firmware_does():
     with pytest.raises(hsl.GoalNotFiniteError, match="not a finite angle") as e:
         sim.set_goal("l_knee", float("nan"))
     assert "9223372036854775807" not in str(e.value)
+
+
+PENDULUM_URDF = """<robot name="pendulum">
+  <link name="base"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link>
+  <link name="arm"><inertial><mass value="0.2"/><inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><origin xyz="0 0 0.1"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="5" velocity="5"/></joint>
+</robot>
+"""
+
+
+def test_a_robot_without_an_imu_raises_instead_of_reporting_nan(tmp_path):
+    # Regression: a URDF without an IMU frame reported NaN accelerations silently.
+    urdf = tmp_path / "pendulum.urdf"
+    urdf.write_text(PENDULUM_URDF)
+    sim = hsl.Sim.from_urdf(urdf)
+    sim.step(5)
+    assert sim.has_imu is False
+    for name in ["imu_accel", "imu_gyro", "imu_accel_raw", "imu_gyro_raw"]:
+        with pytest.raises(hsl.MissingSensorError, match=f"{name}: this robot has no IMU"):
+            getattr(sim, name)
+    assert issubclass(hsl.MissingSensorError, LookupError) and issubclass(hsl.MissingSensorError, hsl.SimError)
+    assert hsl.Sim().has_imu and np.isfinite(hsl.Sim().imu_accel).all()

@@ -142,6 +142,7 @@ exceptions! {
     LimitExceeded = "LimitExceededError": Sim, Value, "An input larger than its bound: a file's size, the number of links, XML nodes or joints (nothing was allocated for it).";
     SelfCollisionLimit = "SelfCollisionLimitError": Sim, Value, "Self-collision asked for a robot with more bodies than it supports (31): turn it off.";
     EngineFailure = "EngineFailureError": Sim, Runtime, "The physics engine failed inside a step (caught); the state is no longer valid: restore a snapshot or reset.";
+    MissingSensor = "MissingSensorError": Sim, Lookup, "A sensor reading of a robot that has no such sensor (e.g. the IMU of a URDF whose configuration defines none); `Sim.has_imu` tells beforehand.";
     UnknownRegister = "UnknownRegisterError": Servo, Lookup, "A control-table address or register the servo handle does not model (or a passive joint's servo).";
     ReadOnlyRegister = "ReadOnlyRegisterError": Servo, Value, "A write to a read-only servo register (present position, speed, load, moving).";
 }

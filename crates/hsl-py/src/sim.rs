@@ -244,6 +244,24 @@ impl PySim {
     fn servo_field<T>(&self, i: usize, f: impl Fn(&hsl_sim::Servo) -> T, passive: T) -> T {
         self.sim.servo(i).map_or(passive, f)
     }
+
+    /// The CM730 reading, or a `MissingSensorError` naming the reading `what` for a robot without an IMU.
+    fn imu_reading(
+        &self,
+        py: Python<'_>,
+        what: &str,
+    ) -> PyResult<&hsl_sim::sensor_raw::ImuReading> {
+        self.sim.imu().ok_or_else(|| {
+            errors::err(
+                py,
+                errors::Exc::MissingSensor,
+                format!(
+                    "{what}: this robot has no IMU (its configuration defines no CM730 frame); \
+                     `Sim.has_imu` is False"
+                ),
+            )
+        })
+    }
 }
 
 #[pymethods]
@@ -552,44 +570,40 @@ impl PySim {
             self.per_joint(|i| self.servo_field(i, |s| s.params().stall_torque, f64::NAN)),
         )
     }
-    /// (3,) accelerometer: specific force in the imu frame [m/s^2], +9.81 on z at rest, with the configured
-    /// noise and bias (copy; NaN without an IMU).
+    /// Whether the robot has an IMU (a CM730 frame in its configuration): without one, the `imu_*`
+    /// readings raise `MissingSensorError`.
     #[getter]
-    fn imu_accel<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        f64_array(
+    fn has_imu(&self) -> bool {
+        self.sim.imu().is_some()
+    }
+    /// (3,) accelerometer: specific force in the imu frame [m/s^2], +9.81 on z at rest, with the configured
+    /// noise and bias (copy; `MissingSensorError` without an IMU).
+    #[getter]
+    fn imu_accel<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(f64_array(
             py,
-            self.sim.imu().map_or([f64::NAN; 3], |r| r.accel).to_vec(),
-        )
+            self.imu_reading(py, "imu_accel")?.accel.to_vec(),
+        ))
     }
     /// (3,) gyro: angular velocity in the imu frame [rad/s], with noise and bias (copy).
     #[getter]
-    fn imu_gyro<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        f64_array(
+    fn imu_gyro<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(f64_array(
             py,
-            self.sim.imu().map_or([f64::NAN; 3], |r| r.gyro).to_vec(),
-        )
+            self.imu_reading(py, "imu_gyro")?.gyro.to_vec(),
+        ))
     }
-    /// (3,) CM730 accelerometer counts, board channel order (10 bit, 512 = 0) (copy; -1 without IMU).
+    /// (3,) CM730 accelerometer counts, board channel order (10 bit, 512 = 0) (copy).
     #[getter]
-    fn imu_accel_raw<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        i32_array(
-            py,
-            self.sim
-                .imu()
-                .map_or([-1; 3], |r| r.accel_raw.map(i32::from))
-                .to_vec(),
-        )
+    fn imu_accel_raw<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let r = self.imu_reading(py, "imu_accel_raw")?;
+        Ok(i32_array(py, r.accel_raw.map(i32::from).to_vec()))
     }
-    /// (3,) CM730 gyro counts, board channel order (10 bit, 512 = 0) (copy; -1 without IMU).
+    /// (3,) CM730 gyro counts, board channel order (10 bit, 512 = 0) (copy).
     #[getter]
-    fn imu_gyro_raw<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        i32_array(
-            py,
-            self.sim
-                .imu()
-                .map_or([-1; 3], |r| r.gyro_raw.map(i32::from))
-                .to_vec(),
-        )
+    fn imu_gyro_raw<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let r = self.imu_reading(py, "imu_gyro_raw")?;
+        Ok(i32_array(py, r.gyro_raw.map(i32::from).to_vec()))
     }
     /// (3,) true specific force at the IMU, no noise [m/s^2] (copy).
     #[getter]

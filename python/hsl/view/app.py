@@ -392,7 +392,8 @@ class Viewer:
             t = self.sim.time
             sample = None
             if self._plots_on:
-                sample = (t, self.sim.goal, self.sim.encoder_q, self.sim.fsr.sum(axis=1), self.sim.imu_gyro)
+                gyro = self.sim.imu_gyro if self.sim.has_imu else np.full(3, np.nan)  # NaN: nothing to plot
+                sample = (t, self.sim.goal, self.sim.encoder_q, self.sim.fsr.sum(axis=1), gyro)
         except RuntimeError:  # "Already mutably borrowed": sim.step is running
             self.skipped += 1
             return False
