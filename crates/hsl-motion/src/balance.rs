@@ -71,32 +71,107 @@ pub fn feedback_rates(
     raw: &[u16; 3],
     center: &[f64; 3],
 ) -> Result<(f64, f64), MotionError> {
-    let g = body.gyro();
+    check_gyro_range(body, raw)?;
+    let w = body.gyro().chest_rate(raw, center);
+    Ok((-w.y, -w.x))
+}
+
+/// Every raw gyro count within the board's range.
+fn check_gyro_range(body: &BodyModel, raw: &[u16; 3]) -> Result<(), MotionError> {
+    let max = body.gyro().max;
     for (channel, &value) in raw.iter().enumerate() {
-        if value > g.max {
+        if value > max {
             return Err(MotionError::SensorRange {
                 sensor: "gyro",
                 channel,
                 value,
-                max: g.max,
+                max,
             });
         }
     }
-    let w = g.chest_rate(raw, center);
-    Ok((-w.y, -w.x))
+    Ok(())
+}
+
+/// Readings one window of the start-up gyro calibration averages: the Darwin-OP framework's
+/// `MotionManager::GYRO_WINDOW_SIZE` (100 control ticks, 0.8 s) [1].
+pub const GYRO_CALIBRATION_WINDOW: u32 = 100;
+
+/// Largest standard deviation of a channel over a window that the calibration accepts as standing still: the
+/// Darwin-OP framework's `MotionManager::MARGIN_OF_SD` [counts].
+pub const GYRO_CALIBRATION_MAX_SD: f64 = 2.0;
+
+/// The start-up gyro calibration of the Darwin-OP framework (`MotionManager::Process`): the zero-rate counts of
+/// each channel are the mean of [`GYRO_CALIBRATION_WINDOW`] readings taken while the robot stands still; a
+/// window in which a channel's standard deviation exceeds [`GYRO_CALIBRATION_MAX_SD`] (the robot moved) is
+/// dropped and the next one taken. The CM730's gyro has a turn-on zero-rate offset of up to ±10 °/s (the
+/// L3G4200D's datasheet), about 3 counts: measured against the nominal 512 it would be a constant rate that the
+/// balance terms turn into constant hip, knee and ankle offsets (a lean), so the framework's walking module
+/// only ever sees rates against this calibrated centre. Unlike the framework, the mean is kept as a fraction
+/// of a count (the framework truncates it to an integer). No allocation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GyroCalibration {
+    n: u32,
+    sum: [f64; 3],
+    sum_sq: [f64; 3],
+    center: Option<[f64; 3]>,
+}
+
+impl GyroCalibration {
+    /// Adds one reading taken standing still [counts]; returns the zero-rate counts once a window has been
+    /// accepted (later readings are ignored).
+    pub fn add(&mut self, raw: &[u16; 3]) -> Option<[f64; 3]> {
+        if self.center.is_some() {
+            return self.center;
+        }
+        for i in 0..3 {
+            let v = f64::from(raw[i]);
+            self.sum[i] += v;
+            self.sum_sq[i] += v * v;
+        }
+        self.n += 1;
+        if self.n >= GYRO_CALIBRATION_WINDOW {
+            let n = f64::from(self.n);
+            let mean = self.sum.map(|s| s / n);
+            let still = (0..3).all(|i| {
+                let var = (self.sum_sq[i] / n - mean[i] * mean[i]).max(0.0);
+                var.sqrt() <= GYRO_CALIBRATION_MAX_SD
+            });
+            if still {
+                self.center = Some(mean);
+            } else {
+                *self = GyroCalibration::default();
+            }
+        }
+        self.center
+    }
+
+    /// The calibrated zero-rate counts of the three channels, once a window has been accepted [counts].
+    pub fn center(&self) -> Option<[f64; 3]> {
+        self.center
+    }
 }
 
 /// The feedback rates `(fb, rl)` of [`feedback_rates`] from this tick's reading, or `None` when the balance
-/// feedback is off in `settings` or the reading has no gyro; the zero-rate counts are `settings.gyro_center`
-/// or the board's centre.
+/// feedback is off in `settings` or the reading has no gyro; the zero-rate counts are `settings.gyro_center`,
+/// else those of the start-up calibration `cal`, else (not calibrated yet) the board's nominal centre.
+/// While `still` (standing, not blending), the reading first goes into the calibration `cal`.
 pub(crate) fn sensed_rates(
     body: &BodyModel,
     settings: &WalkSettings,
+    cal: &mut GyroCalibration,
+    still: bool,
     sensors: &SensorReading,
 ) -> Result<Option<(f64, f64)>, MotionError> {
+    if let (true, Some(raw)) = (still, sensors.gyro_raw) {
+        check_gyro_range(body, &raw)?;
+        cal.add(&raw);
+    }
     match (settings.balance, sensors.gyro_raw) {
         (true, Some(raw)) => {
-            let center = settings.gyro_center.unwrap_or([body.gyro().center; 3]);
+            let center = settings
+                .gyro_center
+                .or(cal.center())
+                .unwrap_or([body.gyro().center; 3]);
             feedback_rates(body, &raw, &center).map(Some)
         }
         _ => Ok(None),
@@ -179,6 +254,27 @@ mod tests {
             let z = after.rotation * Vector3::z();
             assert!((z - Vector3::z()).norm() < 1e-9, "{side:?}");
         }
+    }
+
+    #[test]
+    fn gyro_calibration_takes_the_mean_of_a_still_window_and_drops_a_moving_one() {
+        let mut c = GyroCalibration::default();
+        // moving: the first channel swings by ±3 counts (standard deviation 3 > 2), the window is dropped
+        for k in 0..GYRO_CALIBRATION_WINDOW {
+            let swing = if k % 2 == 0 { 509 } else { 515 };
+            assert_eq!(c.add(&[swing, 512, 512]), None, "reading {k}");
+        }
+        // still: ±1 count of noise (standard deviation 1) about 514.5, 508, 512
+        for k in 0..GYRO_CALIBRATION_WINDOW - 1 {
+            let n = if k % 2 == 0 { 1 } else { 0 };
+            assert_eq!(c.add(&[514 + n, 508, 512]), None, "reading {k}");
+        }
+        let center = c.add(&[514, 508, 512]).expect("a still window");
+        assert!((center[0] - 514.5).abs() < 1e-12, "{center:?}");
+        assert_eq!(&center[1..], &[508.0, 512.0]);
+        // later readings do not change it
+        assert_eq!(c.add(&[600, 600, 600]), Some(center));
+        assert_eq!(c.center(), Some(center));
     }
 
     #[test]

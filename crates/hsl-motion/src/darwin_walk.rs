@@ -32,7 +32,7 @@ use std::sync::Arc;
 use hsl_kin::{NUM_JOINTS, Side};
 use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
 
-use crate::balance::{BalanceGains, JointSigns, add_balance, sensed_rates};
+use crate::balance::{BalanceGains, GyroCalibration, JointSigns, add_balance, sensed_rates};
 use crate::body_model::BodyModel;
 use crate::command::{CommandFilter, WalkCommand};
 use crate::common::{
@@ -107,6 +107,8 @@ struct Core {
     odom_from_anchor: Planar,
     support: Support,
     com: ComHistory,
+    /// The start-up gyro calibration, fed while standing.
+    gyro: GyroCalibration,
     clock: f64,
     steps: u64,
 }
@@ -131,6 +133,10 @@ impl DarwinState {
     /// Whether the start-up blend into the walk-ready pose is still running.
     pub fn is_blending(&self) -> bool {
         self.core.blend.is_some()
+    }
+    /// The gyro's zero-rate counts measured standing ([`GyroCalibration`]), once measured [counts].
+    pub fn gyro_center(&self) -> Option<[f64; 3]> {
+        self.core.gyro.center()
     }
 }
 
@@ -286,6 +292,7 @@ impl DarwinWalk {
             odom_from_anchor: Planar::default(),
             support: Support::Double,
             com: ComHistory::default(),
+            gyro: GyroCalibration::default(),
             clock: 0.0,
             steps: 0,
         }
@@ -485,7 +492,14 @@ impl DarwinWalk {
         let dt = input.dt;
         let mut c = state.core;
         let mut offsets = [0.0; NUM_JOINTS];
-        let rates = sensed_rates(&self.body, &self.settings, &input.sensors)?;
+        let still = c.blend.is_none() && !c.running;
+        let rates = sensed_rates(
+            &self.body,
+            &self.settings,
+            &mut c.gyro,
+            still,
+            &input.sensors,
+        )?;
         c.clock += dt;
         if let Some(mut b) = c.blend {
             // the init pose: joints blend into the walk-ready pose, the command is not taken

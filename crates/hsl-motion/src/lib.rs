@@ -81,7 +81,10 @@ mod walker;
 mod zmp_params;
 pub mod zmp_walk;
 
-pub use balance::{BalanceGains, JointSigns, SensorReading, add_balance, feedback_rates};
+pub use balance::{
+    BalanceGains, GYRO_CALIBRATION_MAX_SD, GYRO_CALIBRATION_WINDOW, GyroCalibration, JointSigns,
+    SensorReading, add_balance, feedback_rates,
+};
 pub use body_model::{
     BUILTIN_ROBOT_TOML, BUILTIN_URDF, BodyModel, GyroChannel, GyroLayout, MassPoint, SoleRect,
 };

@@ -136,6 +136,16 @@ pub enum WalkerState {
     Zmp(Box<ZmpState>),
 }
 
+impl WalkerState {
+    /// The gyro's zero-rate counts measured standing ([`crate::GyroCalibration`]), once measured [counts].
+    pub fn gyro_center(&self) -> Option<[f64; 3]> {
+        match self {
+            WalkerState::Darwin(s) => s.gyro_center(),
+            WalkerState::Zmp(s) => s.gyro_center(),
+        }
+    }
+}
+
 impl Walker {
     /// The built-in MRL-HSL walk of `gait`: `assets/robots/mrl_hsl/walking/{walk.toml, config.ini, zmp.toml}`.
     pub fn builtin(gait: Gait) -> Result<Walker, MotionError> {

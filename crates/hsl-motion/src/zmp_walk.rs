@@ -24,7 +24,7 @@ use std::sync::Arc;
 use hsl_kin::{NUM_JOINTS, Side};
 use nalgebra::{IsometryMatrix3, Point3, Rotation3, Translation3, Vector3};
 
-use crate::balance::{BalanceGains, JointSigns, add_balance, sensed_rates};
+use crate::balance::{BalanceGains, GyroCalibration, JointSigns, add_balance, sensed_rates};
 use crate::body_model::BodyModel;
 use crate::command::{CommandFilter, WalkCommand};
 use crate::common::{InitBlend, Planar, check_input, finish_goals, set_posture, solve_legs, wrap};
@@ -79,6 +79,8 @@ struct Core {
     q_ik: [f64; NUM_JOINTS],
     /// Whole-body centre of mass in the chest frame at the last solution [m].
     com_in_chest: Vector3<f64>,
+    /// The start-up gyro calibration, fed while standing.
+    gyro: GyroCalibration,
     clock: f64,
     steps: u64,
 }
@@ -99,6 +101,10 @@ impl ZmpState {
     /// Whether the start-up blend into the walk-ready pose is still running.
     pub fn is_blending(&self) -> bool {
         self.core.blend.is_some()
+    }
+    /// The gyro's zero-rate counts measured standing ([`GyroCalibration`]), once measured [counts].
+    pub fn gyro_center(&self) -> Option<[f64; 3]> {
+        self.core.gyro.center()
     }
 }
 
@@ -267,6 +273,7 @@ impl ZmpWalk {
                 filter: CommandFilter::default(),
                 q_ik: [0.0; NUM_JOINTS],
                 com_in_chest: Vector3::zeros(),
+                gyro: GyroCalibration::default(),
                 clock: 0.0,
                 steps: 0,
             },
@@ -618,8 +625,15 @@ impl ZmpWalk {
                 what: "the ZMP walk's preview gains are computed for the control period of its settings; tick at that period",
             });
         }
-        let rates = sensed_rates(&self.body, &self.settings, &input.sensors)?;
         let mut c = state.core;
+        let still = c.blend.is_none() && c.mode == Mode::Standing;
+        let rates = sensed_rates(
+            &self.body,
+            &self.settings,
+            &mut c.gyro,
+            still,
+            &input.sensors,
+        )?;
         c.clock += dt;
         if let Some(mut b) = c.blend {
             b.elapsed += dt;

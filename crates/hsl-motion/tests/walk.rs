@@ -715,3 +715,48 @@ fn bad_tick_inputs_are_typed_errors() {
         Err(hsl_motion::MotionError::BadTimeStep { .. })
     ));
 }
+
+#[test]
+fn a_gyro_zero_rate_offset_measured_standing_gives_no_balance_offsets_both_engines() {
+    // The CM730's gyro reads a few counts off 512 at zero rate (a turn-on offset of up to ±10 °/s). The
+    // framework measures its zero-rate counts standing; against the nominal 512 such an offset is a constant
+    // rate, and the balance terms made it constant hip, knee and ankle offsets: in the simulator (seed 0) the
+    // robot leaned, drifted 1.0 m left and turned 16° over 10 m at 0.4 m/s. Here a walk reading the same
+    // offset counts as it read standing must plan exactly what a walk without gyro feedback plans.
+    let offset = [515, 509, 514];
+    for gait in [Gait::Darwin, Gait::Zmp] {
+        let w = Walker::builtin(gait).unwrap();
+        let mut biased = w.new_state();
+        let mut blind = w.new_state();
+        let (mut a, mut b) = (MotionOutput::default(), MotionOutput::default());
+        for k in 0..hsl_motion::GYRO_CALIBRATION_WINDOW {
+            assert_eq!(biased.gyro_center(), None, "{gait:?} after {k} readings");
+            tick(&w, &mut biased, WalkCommand::stop(), Some(offset), &mut a);
+            tick(&w, &mut blind, WalkCommand::stop(), None, &mut b);
+        }
+        let c = biased.gyro_center().expect("calibrated after one window");
+        for i in 0..3 {
+            assert!((c[i] - f64::from(offset[i])).abs() < 1e-9, "{gait:?} {c:?}");
+        }
+        let cmd = WalkCommand::walk(0.3, 0.05, 0.2);
+        let mut worst = 0.0f64;
+        for _ in 0..300 {
+            tick(&w, &mut biased, cmd, Some(offset), &mut a);
+            tick(&w, &mut blind, cmd, None, &mut b);
+            for k in 0..NUM_JOINTS {
+                worst = worst.max((a.goals[k] - b.goals[k]).abs());
+            }
+        }
+        assert!(worst < 1e-12, "{gait:?}: goals differ by {worst} rad");
+        // and a rate against the measured centre still acts: 10 counts of backward pitch bend the knees
+        let mut pitched = offset;
+        pitched[0] -= 10;
+        tick(&w, &mut biased, cmd, Some(pitched), &mut a);
+        tick(&w, &mut blind, cmd, None, &mut b);
+        let knee = body(&w).leg_joints(Side::Right)[3];
+        assert!(
+            (a.goals[knee] - b.goals[knee]).abs() > 1e-3,
+            "{gait:?}: no knee term"
+        );
+    }
+}

@@ -98,6 +98,8 @@ fn parse_gait(s: &str) -> Result<Gait, String> {
 pub struct WalkReport {
     /// The walk.
     pub walk: WalkSummary,
+    /// The gyro's zero-rate counts the engine measured standing, `None` if the settle was too short [counts].
+    pub gyro_center: Option<[f64; 3]>,
     /// Simulated time, settle included [s].
     pub simulated: f64,
     /// Physics steps.
@@ -113,6 +115,17 @@ pub struct WalkReport {
 impl std::fmt::Display for WalkReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}", self.walk)?;
+        match self.gyro_center {
+            Some(c) => writeln!(
+                f,
+                "gyro centre        {:.1} {:.1} {:.1} counts (measured standing)",
+                c[0], c[1], c[2]
+            )?,
+            None => writeln!(
+                f,
+                "gyro centre        not measured (the settle was too short): nominal counts"
+            )?,
+        }
         writeln!(
             f,
             "simulated time     {:.3} s ({} steps)",
@@ -217,6 +230,7 @@ pub fn walk(args: &WalkArgs, stop: &AtomicI32) -> anyhow::Result<WalkReport> {
     result.context("the walk failed")?;
     Ok(WalkReport {
         walk: driver.summary(&sim),
+        gyro_center: driver.gyro_center(),
         simulated: sim.time(),
         steps: sim.step_count(),
         wall,

@@ -299,6 +299,12 @@ impl WalkDriver {
         &self.walker
     }
 
+    /// The gyro's zero-rate counts the engine measured standing ([`hsl_motion::GyroCalibration`]), once
+    /// measured [counts].
+    pub fn gyro_center(&self) -> Option<[f64; 3]> {
+        self.state.gyro_center()
+    }
+
     /// The measurement so far (`None` during the settle time).
     pub fn metrics(&self) -> Option<&WalkMetrics> {
         self.metrics.as_ref()
