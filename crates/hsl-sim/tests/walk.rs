@@ -28,9 +28,10 @@ fn darwin_walks_straight_at_0_3_m_s_without_falling_or_sliding() {
     println!("{s}");
     assert_eq!(s.gait, Gait::Darwin);
     assert_eq!(s.fell_at, None, "{s}");
-    // The plan covers 1.37 m (5 s at 0.3 m/s less the acceleration ramp); the chest went 1.68 m (seed 1, P 32:
-    // its forward lean adds to it). A gait that shuffles or slides in place covers far less, one that runs
-    // away far more.
+    // The plan covers 1.37 m (5 s at 0.3 m/s less the acceleration ramp); the chest went 1.53 m (seed 1, P 32,
+    // the gyro's zero-rate counts measured standing; 1.68 m when its offset was read as a forward pitch rate
+    // and leaned the robot). A gait that shuffles or slides in place covers far less, one that runs away far
+    // more.
     assert!(
         (1.3..=2.0).contains(&s.displacement[0]),
         "forward {} m\n{s}",
@@ -42,6 +43,37 @@ fn darwin_walks_straight_at_0_3_m_s_without_falling_or_sliding() {
     assert!(s.stances >= 10, "{s}");
     assert!(s.median_slip.unwrap() < 0.008, "{s}");
     assert!(s.median_lift_ratio.unwrap() > 0.4, "{s}");
+}
+
+#[test]
+fn darwin_walks_10_m_straight_at_0_4_m_s_and_1_m_backwards_on_seed_0() {
+    // Seed 0's gyro reads -4.7, -1.9, -2.0 counts at zero rate. Read against the nominal 512, that offset made
+    // the balance terms lean the robot: 0.333 m/s, 1.00 m drift and 16.1° of heading over these 10 m, and a
+    // fall at 3.1 s walking backwards. With the zero-rate counts measured standing (as the Darwin-OP framework
+    // does) it walks 0.398 m/s, drift 0.11 m, heading 2.8°, and 1.09 m backwards in 8 s. The bands are the
+    // issue's targets.
+    let s = walk(
+        0,
+        &WalkOptions::default(),
+        WalkCommand::walk(0.4, 0.0, 0.0),
+        25.0,
+    );
+    println!("{s}");
+    assert_eq!(s.fell_at, None, "{s}");
+    assert!(s.displacement[0] >= 9.5, "{s}");
+    assert!(s.mean_speed >= 0.35, "{s}");
+    assert!(s.lateral_drift.abs() <= 0.2, "{s}");
+    assert!(s.heading_error.abs() <= 10f64.to_radians(), "{s}");
+    let s = walk(
+        0,
+        &WalkOptions::default(),
+        WalkCommand::walk(-0.2, 0.0, 0.0),
+        8.0,
+    );
+    println!("{s}");
+    assert_eq!(s.fell_at, None, "{s}");
+    assert!(s.displacement[0] <= -1.0, "{s}");
+    assert!(s.heading_error.abs() <= 10f64.to_radians(), "{s}");
 }
 
 #[test]
