@@ -760,3 +760,62 @@ fn a_gyro_zero_rate_offset_measured_standing_gives_no_balance_offsets_both_engin
         );
     }
 }
+
+#[test]
+fn darwin_mirrored_command_gives_the_mirrored_gait_half_a_period_later() {
+    // The Darwin gait of (vx, -vy, -yaw_rate) is that of (vx, vy, yaw_rate) mirrored in the sagittal plane
+    // and shifted by half a period (the other foot swings): left leg goals = right leg goals with roll and
+    // yaw negated, in each side's servo convention. Ticked at 4 ms so that half the 600 ms period is whole
+    // ticks; no gyro feedback.
+    let body = std::sync::Arc::new(hsl_motion::BodyModel::builtin().unwrap());
+    let w = DarwinWalk::new(
+        body.clone(),
+        DarwinParams::builtin(),
+        WalkSettings::builtin(),
+    )
+    .unwrap();
+    let signs = hsl_motion::JointSigns::of(&body);
+    let dt = 0.004;
+    let half = (w.params().period_time / 2.0 / dt).round() as usize;
+    assert!((half as f64 * dt - w.params().period_time / 2.0).abs() < 1e-12);
+    let run = |cmd: WalkCommand, ticks: usize| {
+        let mut s = w.new_state();
+        let mut out = MotionOutput::default();
+        let input = TickInput {
+            dt,
+            command: cmd,
+            sensors: SensorReading { gyro_raw: None },
+        };
+        let mut goals = Vec::with_capacity(ticks);
+        for _ in 0..ticks {
+            w.tick(&mut s, &input, &mut out).unwrap();
+            goals.push(out.goals);
+        }
+        goals
+    };
+    // mirror factor per leg joint (hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll)
+    let mirror = [-1.0, -1.0, 1.0, 1.0, 1.0, -1.0];
+    let (r, l) = (body.leg_joints(Side::Right), body.leg_joints(Side::Left));
+    for (vx, vy, yaw) in [(0.3, 0.05, 0.3), (-0.1, -0.08, 0.5), (0.0, 0.1, 0.0)] {
+        let a = run(WalkCommand::walk(vx, vy, yaw), 2000);
+        let b = run(WalkCommand::walk(vx, -vy, -yaw), 2000 + half);
+        let mut worst = 0.0f64;
+        // from 5 s on: the commands have ramped up and the amplitudes are latched
+        for t in 1250..2000 {
+            for k in 0..6 {
+                let m = mirror[k] * signs.leg[0][k] * signs.leg[1][k];
+                worst = worst.max((b[t + half][l[k]] - m * a[t][r[k]]).abs());
+                worst = worst.max((b[t + half][r[k]] - m * a[t][l[k]]).abs());
+            }
+        }
+        assert!(
+            worst < 1e-9,
+            "({vx}, {vy}, {yaw}): not mirrored by {worst} rad"
+        );
+        // and the gait is not trivially symmetric: the legs do differ within a tick
+        let differ = (1250..2000)
+            .map(|t| (a[t][r[2]] - a[t][l[2]]).abs())
+            .fold(0.0, f64::max);
+        assert!(differ > 0.05, "{differ}");
+    }
+}
