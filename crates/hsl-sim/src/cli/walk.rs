@@ -40,7 +40,9 @@ pub struct WalkArgs {
     /// Walking time [s], 0..=1e9, after the settle time.
     #[arg(long, default_value_t = 30.0, value_parser = parse_seconds)]
     pub seconds: f64,
-    /// Standing before the walk [s], 0.5..=60: the engine blends from the zero pose into its walk-ready pose.
+    /// Standing before the walk [s], 0.5..=60: the engine blends from the zero pose into its walk-ready pose,
+    /// then measures the gyro's zero-rate counts over 0.8 s standing still (a shorter settle walks on the
+    /// nominal 512).
     #[arg(long, default_value_t = 3.0, value_parser = parse_settle)]
     pub settle: f64,
     /// The walking engine: `darwin` (the ROBOTIS Darwin-OP / OP3 walking module's gait) or `zmp` (ZMP

@@ -90,7 +90,9 @@ pub struct WalkOptions {
     pub params: Option<PathBuf>,
     /// The P gain register of the 12 leg servos [units, 0..=254]; arms and head keep theirs.
     pub leg_p_gain: u8,
-    /// Standing before the walk starts [s]: the engine blends into its walk-ready pose.
+    /// Standing before the walk starts [s]: the engine blends into its walk-ready pose, then measures the
+    /// gyro's zero-rate counts over 0.8 s standing still ([`hsl_motion::GyroCalibration`]; a shorter settle
+    /// walks on the board's nominal centre).
     pub settle: f64,
 }
 
