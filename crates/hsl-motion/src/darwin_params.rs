@@ -382,6 +382,66 @@ impl DarwinParams {
         }
     }
 
+    /// The parameter names (the files' keys), in the order of the ROBOTIS `SaveINISettings`.
+    pub fn names() -> impl Iterator<Item = &'static str> {
+        KEYS.iter().map(|k| k.name)
+    }
+
+    /// The SI unit of the parameter `name` (`m`, `rad`, `s`, `rad/m`, or empty for ratios and registers),
+    /// `None` for a name that is not a parameter.
+    pub fn unit_of(name: &str) -> Option<&'static str> {
+        KEYS.iter().position(|k| k.name == name).map(si_unit)
+    }
+
+    /// Whether the parameter `name` is a servo register (an integer 0..=254); false for any other name.
+    pub fn is_register(name: &str) -> bool {
+        KEYS.iter().any(|k| k.name == name && k.register)
+    }
+
+    fn index_of(name: &str) -> Result<usize, MotionError> {
+        KEYS.iter()
+            .position(|k| k.name == name)
+            .ok_or_else(|| MotionError::UnknownParam {
+                engine: "darwin",
+                key: name.into(),
+                known: known_keys(),
+            })
+    }
+
+    /// The parameter `name` (a file key) in SI units (registers as their integer value); an
+    /// [`MotionError::UnknownParam`] for a name that is not a parameter.
+    pub fn get_by_name(&self, name: &str) -> Result<f64, MotionError> {
+        Ok(self.get(DarwinParams::index_of(name)?))
+    }
+
+    /// Sets the parameter `name` (a file key) from an SI value and checks the whole set ([`DarwinParams::validate`]);
+    /// on any error ([`MotionError::UnknownParam`], [`MotionError::InvalidParam`]: not finite, out of range, a
+    /// register that is not an integer 0..=254) the parameters are left unchanged.
+    pub fn set_by_name(&mut self, name: &str, value: f64) -> Result<(), MotionError> {
+        let i = DarwinParams::index_of(name)?;
+        let invalid = |what: &str| MotionError::InvalidParam {
+            source_name: "parameters".into(),
+            line: None,
+            key: name.into(),
+            value,
+            unit: si_unit(i),
+            what: what.into(),
+        };
+        if !value.is_finite() {
+            return Err(invalid("must be finite"));
+        }
+        if KEYS[i].register && !(value.fract() == 0.0 && (0.0..=254.0).contains(&value)) {
+            return Err(invalid("must be an integer 0..=254 (a servo register)"));
+        }
+        let old = self.get(i);
+        self.set(i, value);
+        if let Err(e) = self.validate() {
+            self.set(i, old);
+            return Err(e);
+        }
+        Ok(())
+    }
+
     /// Parameters from a file: a Darwin-OP framework `config.ini` (`.ini`: its `[Walking Config]` section, keys
     /// it lacks keep `base`'s values, as the framework keeps its defaults) or an OP3 `param.yaml` (`.yaml`,
     /// `.yml`: every key required, as the OP3 module requires them).
@@ -434,6 +494,34 @@ mod tests {
         );
         assert_eq!(p.p_gain, 32);
         p.validate().unwrap();
+    }
+
+    #[test]
+    fn set_by_name_validates_and_leaves_bad_values_out() {
+        let mut p = DarwinParams::darwin_op();
+        p.set_by_name("foot_height", 0.03).unwrap();
+        assert_eq!(p.get_by_name("foot_height").unwrap(), 0.03);
+        let before = p.clone();
+        for (name, v) in [
+            ("dsp_ratio", 1.0),
+            ("period_time", -0.1),
+            ("x_offset", f64::NAN),
+            ("p_gain", 32.5),
+            ("p_gain", 255.0),
+        ] {
+            let e = p.set_by_name(name, v).unwrap_err();
+            assert!(
+                matches!(&e, MotionError::InvalidParam { key, .. } if key == name),
+                "{name}: {e}"
+            );
+            assert_eq!(p, before, "{name} = {v} left the parameters changed");
+        }
+        let e = p.set_by_name("foot_hieght", 0.02).unwrap_err();
+        assert!(matches!(e, MotionError::UnknownParam { .. }), "{e}");
+        assert!(e.to_string().contains("foot_height"), "{e}");
+        assert_eq!(DarwinParams::names().count(), KEYS.len());
+        assert_eq!(DarwinParams::unit_of("period_time"), Some("s"));
+        assert!(DarwinParams::is_register("p_gain") && !DarwinParams::is_register("dsp_ratio"));
     }
 
     #[test]

@@ -90,6 +90,16 @@ pub enum MotionError {
         /// The section looked for, e.g. `[Walking Config]`.
         section: String,
     },
+    /// A parameter name (set or read by name, from code) that the engine's parameter set does not have.
+    #[error("{engine} walk: no parameter `{key}` (parameters: {known})")]
+    UnknownParam {
+        /// The engine (`darwin`, `zmp`).
+        engine: &'static str,
+        /// The name asked for.
+        key: String,
+        /// The parameter names, comma-separated.
+        known: String,
+    },
     /// A parameter is a number but outside its valid range (a negative period, a DSP ratio of 1, ...).
     #[error("{source_name}{at}: {key} = {value} {unit}: {what}", at = line.map(|l| format!(":{l}")).unwrap_or_default())]
     InvalidParam {

@@ -105,6 +105,86 @@ impl ZmpParams {
         Ok(p)
     }
 
+    /// The parameter names as `zmp.toml` writes them (tables dotted: `preview.horizon`, `balance.knee`), with
+    /// their SI units.
+    pub const NAMES: [(&'static str, &'static str); 23] = [
+        ("step_period", "s"),
+        ("dsp_ratio", ""),
+        ("com_height", "m"),
+        ("foot_separation", "m"),
+        ("foot_height", "m"),
+        ("swing_flat", ""),
+        ("torso_pitch", "rad"),
+        ("zmp_x", "m"),
+        ("zmp_y", "m"),
+        ("shift_time", "s"),
+        ("start_delay", "s"),
+        ("max_step_forward", "m"),
+        ("max_step_backward", "m"),
+        ("max_step_side", "m"),
+        ("max_step_turn", "rad"),
+        ("arm_swing_gain", "rad/m"),
+        ("preview.horizon", "s"),
+        ("preview.q_error", "1/m^2"),
+        ("preview.r_jerk", "s^6/m^2"),
+        ("balance.knee", "s"),
+        ("balance.ankle_pitch", "s"),
+        ("balance.hip_roll", "s"),
+        ("balance.ankle_roll", "s"),
+    ];
+
+    fn field_mut(&mut self, name: &str) -> Result<&mut f64, MotionError> {
+        Ok(match name {
+            "step_period" => &mut self.step_period,
+            "dsp_ratio" => &mut self.dsp_ratio,
+            "com_height" => &mut self.com_height,
+            "foot_separation" => &mut self.foot_separation,
+            "foot_height" => &mut self.foot_height,
+            "swing_flat" => &mut self.swing_flat,
+            "torso_pitch" => &mut self.torso_pitch,
+            "zmp_x" => &mut self.zmp_x,
+            "zmp_y" => &mut self.zmp_y,
+            "shift_time" => &mut self.shift_time,
+            "start_delay" => &mut self.start_delay,
+            "max_step_forward" => &mut self.max_step_forward,
+            "max_step_backward" => &mut self.max_step_backward,
+            "max_step_side" => &mut self.max_step_side,
+            "max_step_turn" => &mut self.max_step_turn,
+            "arm_swing_gain" => &mut self.arm_swing_gain,
+            "preview.horizon" => &mut self.preview.horizon,
+            "preview.q_error" => &mut self.preview.q_error,
+            "preview.r_jerk" => &mut self.preview.r_jerk,
+            "balance.knee" => &mut self.balance.knee,
+            "balance.ankle_pitch" => &mut self.balance.ankle_pitch,
+            "balance.hip_roll" => &mut self.balance.hip_roll,
+            "balance.ankle_roll" => &mut self.balance.ankle_roll,
+            _ => {
+                return Err(MotionError::UnknownParam {
+                    engine: "zmp",
+                    key: name.into(),
+                    known: ZmpParams::NAMES.map(|(n, _)| n).join(", "),
+                });
+            }
+        })
+    }
+
+    /// The parameter `name` ([`ZmpParams::NAMES`]) [SI]; an [`MotionError::UnknownParam`] for another name.
+    pub fn get_by_name(&self, name: &str) -> Result<f64, MotionError> {
+        let mut p = self.clone();
+        Ok(*p.field_mut(name)?)
+    }
+
+    /// Sets the parameter `name` ([`ZmpParams::NAMES`]) from an SI value and checks the whole set
+    /// ([`ZmpParams::validate`]); on an error the parameters are left unchanged.
+    pub fn set_by_name(&mut self, name: &str, value: f64) -> Result<(), MotionError> {
+        let old = std::mem::replace(self.field_mut(name)?, value);
+        if let Err(e) = self.validate() {
+            *self.field_mut(name)? = old;
+            return Err(e);
+        }
+        Ok(())
+    }
+
     /// Checks every value's range (an [`MotionError::InvalidParam`] naming the key).
     pub fn validate(&self) -> Result<(), MotionError> {
         self.validate_in("parameters", None)
@@ -298,6 +378,26 @@ impl ZmpParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn set_by_name_reaches_every_field_and_refuses_bad_values() {
+        let base = ZmpParams::builtin();
+        for (name, _) in ZmpParams::NAMES {
+            let mut p = base.clone();
+            let v = p.get_by_name(name).unwrap();
+            p.set_by_name(name, v * 0.5 + 0.001).unwrap();
+            assert_ne!(p, base, "{name} reaches no field");
+            assert_eq!(p.get_by_name(name).unwrap(), v * 0.5 + 0.001);
+            let before = p.clone();
+            let e = p.set_by_name(name, f64::NAN).unwrap_err();
+            assert!(matches!(e, MotionError::InvalidParam { .. }), "{name}: {e}");
+            assert_eq!(p, before);
+        }
+        let mut p = base.clone();
+        assert!(p.set_by_name("dsp_ratio", 1.0).is_err() && p == base);
+        let e = p.set_by_name("horizon", 1.0).unwrap_err();
+        assert!(e.to_string().contains("preview.horizon"), "{e}");
+    }
 
     #[test]
     fn builtin_parses() {

@@ -137,6 +137,21 @@ impl WalkDriver {
             WalkSettings::builtin(),
             options.params.as_deref(),
         )?;
+        WalkDriver::with_walker(sim, walker, options, schedule)
+    }
+
+    /// As [`WalkDriver::new`], with an engine already made (its parameters set in code, as the Python binding
+    /// does); `options.gait` and `options.params` are taken from `walker` and ignored.
+    pub fn with_walker(
+        sim: &mut Sim,
+        walker: Walker,
+        options: &WalkOptions,
+        schedule: CommandSchedule,
+    ) -> Result<WalkDriver, WalkError> {
+        let options = WalkOptions {
+            gait: walker.gait(),
+            ..options.clone()
+        };
         let mut to_model = [0; NUM_JOINTS];
         for (k, name) in JOINT_NAMES.iter().enumerate() {
             to_model[k] = sim
@@ -167,7 +182,7 @@ impl WalkDriver {
             state,
             out: MotionOutput::default(),
             schedule,
-            options: options.clone(),
+            options,
             to_model,
             goals: sim.goals_rad(),
             period,
@@ -282,6 +297,12 @@ impl WalkDriver {
     /// Physics steps from the start through `seconds` of walking after the settle time.
     pub fn total_steps(&self, sim: &Sim, seconds: f64) -> u64 {
         ((self.options.settle + seconds) / sim.model().options.dt).round() as u64
+    }
+
+    /// Replaces the command schedule (its time still counted from the end of the settle time), e.g. with a
+    /// [`CommandSchedule::constant`] command given interactively.
+    pub fn set_schedule(&mut self, schedule: CommandSchedule) {
+        self.schedule = schedule;
     }
 
     /// The engine's last tick: goals and plan.
