@@ -3,8 +3,10 @@
 - :mod:`hsl.kin`: forward and closed-form inverse kinematics, vectorised over numpy arrays.
 - :class:`hsl.Sim`: the rapier3d multibody simulation with Dynamixel servo, IMU and foot-sensor
   models, and MCAP recording.
-- :mod:`hsl.envs`: the Gymnasium environment ``hsl/Stand-v0`` (registered on ``import hsl`` when
-  gymnasium is installed).
+- :mod:`hsl.motion`: the walking engines (Darwin-OP / OP3 walking module, ZMP preview control) as
+  objects with their parameters by the framework's names, ticked on their own or stepping a Sim.
+- :mod:`hsl.envs`: the Gymnasium environments ``hsl/Stand-v0`` and ``hsl/Walk-v0`` (registered on
+  ``import hsl`` when gymnasium is installed).
 
 Units are SI (m, kg, s, N, N m, rad, rad/s) everywhere; joint arrays are in Darwin-OP ID order
 (index = ID - 1). Every array hsl returns is a new array (a copy), never a view into the simulation.
@@ -98,17 +100,43 @@ from ._hsl import (
     StateMismatchError,
     UnknownRegisterError,
     ReadOnlyRegisterError,
+    WalkError,
+    WalkIOError,
+    WalkFileNotFoundError,
+    CommandLineError,
+    NoCommandsError,
+    WalkMissingJointError,
+    ControlPeriodError,
+    MotionError,
+    MotionIOError,
+    MotionFileNotFoundError,
+    ParamSyntaxError,
+    ParamNotANumberError,
+    UnknownParamKeyError,
+    DuplicateParamKeyError,
+    MissingParamKeyError,
+    MissingParamSectionError,
+    InvalidWalkParamError,
+    UnknownParamError,
+    MotionRobotError,
+    MotionNonFiniteError,
+    BadTimeStepError,
+    SensorRangeError,
+    WalkIkError,
+    EngineStateMismatchError,
+    WalkerAttachedError,
     Kinematics,
     Sim,
     Joint,
     Servo,
     Recorder,
 )
-from . import kin
+from . import kin, motion
 
 __all__ = [
     "__version__",
     "kin",
+    "motion",
     "Kinematics",
     "HslError",
     "KinError",
@@ -179,6 +207,31 @@ __all__ = [
     "StateMismatchError",
     "UnknownRegisterError",
     "ReadOnlyRegisterError",
+    "WalkError",
+    "WalkIOError",
+    "WalkFileNotFoundError",
+    "CommandLineError",
+    "NoCommandsError",
+    "WalkMissingJointError",
+    "ControlPeriodError",
+    "MotionError",
+    "MotionIOError",
+    "MotionFileNotFoundError",
+    "ParamSyntaxError",
+    "ParamNotANumberError",
+    "UnknownParamKeyError",
+    "DuplicateParamKeyError",
+    "MissingParamKeyError",
+    "MissingParamSectionError",
+    "InvalidWalkParamError",
+    "UnknownParamError",
+    "MotionRobotError",
+    "MotionNonFiniteError",
+    "BadTimeStepError",
+    "SensorRangeError",
+    "WalkIkError",
+    "EngineStateMismatchError",
+    "WalkerAttachedError",
     "Sim",
     "Joint",
     "Servo",

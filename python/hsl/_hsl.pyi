@@ -231,6 +231,81 @@ class UnknownRegisterError(ServoError, LookupError):
 class ReadOnlyRegisterError(ServoError, ValueError):
     """A write to a read-only register (present position, speed, load, moving)."""
 
+class WalkError(SimError):
+    """A walk in the simulator (hsl_sim::walk) could not be set up or run."""
+
+class WalkIOError(WalkError, OSError):
+    """A walk command file could not be read."""
+
+class WalkFileNotFoundError(WalkIOError, FileNotFoundError):
+    """A walk command file does not exist."""
+
+class CommandLineError(WalkError, ValueError):
+    """A line of a walk command file that is not `t vx vy yaw_rate` or `t stop` within range."""
+
+class NoCommandsError(WalkError, ValueError):
+    """A walk command file without a command."""
+
+class WalkMissingJointError(WalkError, LookupError):
+    """The robot lacks a joint the walking engine drives (it needs the MRL-HSL's 20 joints)."""
+
+class ControlPeriodError(WalkError, ValueError):
+    """The engine's control period is not a whole number of the simulation's steps."""
+
+class MotionError(HslError):
+    """An error of the walking engines (hsl-motion)."""
+
+class MotionIOError(MotionError, OSError):
+    """A walking parameter file could not be read."""
+
+class MotionFileNotFoundError(MotionIOError, FileNotFoundError):
+    """A walking parameter file does not exist."""
+
+class ParamSyntaxError(MotionError, ValueError):
+    """A line of a walking parameter file that is not valid in its format."""
+
+class ParamNotANumberError(MotionError, ValueError):
+    """A parameter file value that is not a number (or not an integer where one is wanted)."""
+
+class UnknownParamKeyError(MotionError, ValueError):
+    """A key a walking parameter file has but its format does not know."""
+
+class DuplicateParamKeyError(MotionError, ValueError):
+    """A key given twice in a walking parameter file."""
+
+class MissingParamKeyError(MotionError, ValueError):
+    """A key a walking parameter file must have (OP3 param.yaml) is missing."""
+
+class MissingParamSectionError(MotionError, ValueError):
+    """A walking parameter file without its section ([Walking Config])."""
+
+class InvalidWalkParamError(MotionError, ValueError):
+    """A walking parameter outside its valid range (from a file or set in code; nothing was changed)."""
+
+class UnknownParamError(MotionError, AttributeError):
+    """A walking parameter name that the engine's parameter set does not have."""
+
+class MotionRobotError(MotionError, ValueError):
+    """The robot description lacks something the walking engines need."""
+
+class MotionNonFiniteError(MotionError, ValueError):
+    """A walk command or tick input that is NaN or infinite."""
+
+class BadTimeStepError(MotionError, ValueError):
+    """A tick time step that is not positive, or not the ZMP walk's control period."""
+
+class SensorRangeError(MotionError, ValueError):
+    """A raw sensor count (the CM730 gyro) outside the sensor's range."""
+
+class WalkIkError(MotionError):
+    """With the IK policy `error`: a leg cannot reach its planned foot pose within the joint limits."""
+
+class EngineStateMismatchError(MotionError, ValueError):
+    """A state of one walking engine passed to the other."""
+
+class WalkerAttachedError(MotionError):
+    """Walker.tick() while the walker steps a Sim, or Walker.step() with another Sim than its own (call reset() first)."""
+
 def _error_samples() -> List[Tuple[str, str, HslError]]:
     """One exception per core error variant, converted as the API converts them (for tests)."""
 
@@ -681,6 +756,168 @@ class Sim:
     @property
     def base_quaternion(self) -> _F64:
         """(4,) chest orientation in the world, (x, y, z, w) (copy)."""
+
+# ---------------------------------------------------------------------------------------------
+# Walking engines (crates/hsl-py/src/motion.rs), re-exported by hsl.motion.
+
+class WalkParams:
+    """A walking engine's parameters [SI] by the names of its files, as attributes: the Darwin-OP
+    ``config.ini`` / OP3 ``param.yaml`` keys for ``"darwin"``, the ``zmp.toml`` keys (tables dotted, read
+    them with ``getattr(p, "preview.horizon")``) for ``"zmp"``. Setting one validates the whole set;
+    on an error (``InvalidWalkParamError``, ``UnknownParamError``) nothing changes."""
+
+    # Darwin-OP / OP3 walking module (config.ini converted to SI)
+    x_offset: float  # feet forward of the hips [m]
+    y_offset: float  # extra distance between the feet [m]
+    z_offset: float  # crouch depth [m]
+    roll_offset: float  # [rad]
+    pitch_offset: float  # [rad]
+    yaw_offset: float  # [rad]
+    hip_pitch_offset: float  # trunk lean [rad]
+    period_time: float  # one gait period, two steps [s]
+    dsp_ratio: float  # double-support fraction [1]
+    step_forward_back_ratio: float  # [1]
+    foot_height: float  # swing foot lift [m]
+    swing_right_left: float  # sideways body sway [m]
+    swing_top_down: float  # vertical body sway [m]
+    pelvis_offset: float  # [rad]
+    arm_swing_gain: float  # shoulder pitch per step amplitude [rad/m]
+    balance_knee_gain: float  # knee per chest pitch rate [s]
+    balance_ankle_pitch_gain: float  # [s]
+    balance_hip_roll_gain: float  # [s]
+    balance_ankle_roll_gain: float  # [s]
+    p_gain: int  # leg servos' P gain register the framework writes [0..254]
+    i_gain: int
+    d_gain: int
+    # ZMP preview walk (zmp.toml, top level; preview.* and balance.* through getattr/setattr)
+    step_period: float  # [s]
+    com_height: float  # [m]
+    foot_separation: float  # [m]
+    swing_flat: float  # [1]
+    torso_pitch: float  # [rad]
+    zmp_x: float  # [m]
+    zmp_y: float  # [m]
+    shift_time: float  # [s]
+    start_delay: float  # [s]
+    max_step_forward: float  # [m]
+    max_step_backward: float  # [m]
+    max_step_side: float  # [m]
+    max_step_turn: float  # [rad]
+
+    def __init__(self, gait: str = "darwin") -> None:
+        """The built-in MRL-HSL parameters of ``gait`` (``"darwin"``, ``"zmp"``)."""
+    @staticmethod
+    def from_file(path: _Path, unknown_keys: str = "reject") -> WalkParams:
+        """A ``config.ini`` (keys it lacks keep the built-in values) or ``param.yaml`` (Darwin), a
+        ``zmp.toml`` (ZMP), by extension. ``unknown_keys="ignore"`` skips unknown keys as ROBOTIS does."""
+    @staticmethod
+    def darwin_op() -> WalkParams:
+        """The ROBOTIS Darwin-OP framework's own defaults, converted to SI."""
+    @property
+    def gait(self) -> str: ...
+    def names(self) -> List[str]:
+        """The parameter names, in file order."""
+    def units(self) -> List[Tuple[str, str]]:
+        """(name, SI unit) pairs; ``""`` for ratios and registers."""
+    def to_dict(self) -> Dict[str, Union[float, int]]: ...
+    def copy(self) -> WalkParams: ...
+    def __getattr__(self, name: str) -> Union[float, int]: ...
+    def __setattr__(self, name: str, value: float) -> None: ...
+
+class WalkOutput:
+    """One control tick: the goals and the plan. Frames: chest, and the odometry frame (the ground where
+    the walk started, z up). Per-foot arrays: [0] right, [1] left. Every array is a copy."""
+
+    @property
+    def goals(self) -> _F64:
+        """(20,) joint goals [rad], ID order."""
+    @property
+    def joint_offsets(self) -> _F64:
+        """(20,) pelvis offset and gyro balance terms included in ``goals`` [rad]."""
+    @property
+    def time(self) -> float: ...
+    @property
+    def phase(self) -> float:
+        """Gait phase in [0, 1)."""
+    @property
+    def support(self) -> str:
+        """``"double"``, ``"left"`` or ``"right"``."""
+    @property
+    def walking(self) -> bool: ...
+    @property
+    def command(self) -> Tuple[float, float, float]:
+        """The command in effect after the engine's limits (vx [m/s], vy [m/s], yaw_rate [rad/s])."""
+    @property
+    def chest_from_sole(self) -> _F64:
+        """(2, 4, 4) planned soles in the chest frame."""
+    @property
+    def odom_from_sole(self) -> _F64:
+        """(2, 4, 4) planned soles in the odometry frame."""
+    @property
+    def odom_from_chest(self) -> _F64:
+        """(4, 4) planned chest in the odometry frame."""
+    @property
+    def com(self) -> _F64:
+        """(3,) planned centre of mass, odometry frame [m]."""
+    @property
+    def zmp(self) -> _F64:
+        """(3,) planned ZMP, odometry frame [m]."""
+    @property
+    def zmp_ref(self) -> _F64:
+        """(3,) reference ZMP (ZMP walk) [m]."""
+    @property
+    def legs(self) -> Tuple[str, str]:
+        """How each leg's IK served its foot (right, left): ``"reached"`` or what was clamped."""
+    @property
+    def steps(self) -> int:
+        """Footsteps completed."""
+
+class Walker:
+    """A walking engine with its state; ticks on its own or steps a Sim."""
+
+    def __init__(
+        self,
+        gait: Optional[str] = None,
+        params: Union[None, WalkParams, _Path] = None,
+        *,
+        balance: bool = True,
+        leg_p_gain: int = 32,
+        settle: float = 3.0,
+    ) -> None: ...
+    @property
+    def gait(self) -> str: ...
+    @property
+    def params(self) -> WalkParams:
+        """A copy of the engine's parameters."""
+    @property
+    def control_period(self) -> float:
+        """[s], 0.008."""
+    @property
+    def balance(self) -> bool: ...
+    @property
+    def ready_pose(self) -> _F64:
+        """(20,) walk-ready pose [rad]."""
+    def command(self, vx: float, vy: float = 0.0, yaw_rate: float = 0.0) -> None:
+        """The velocity command [m/s, m/s, rad/s]; walks after ``start()``."""
+    def start(self) -> None: ...
+    def stop(self) -> None: ...
+    @property
+    def commanded(self) -> Tuple[bool, float, float, float]:
+        """(walk, vx, vy, yaw_rate) as given."""
+    def follow(self, path: _Path) -> None:
+        """Follow a timed command file in ``step`` (``t vx vy yaw_rate`` / ``t stop`` lines)."""
+    def reset(self, q: Optional[npt.ArrayLike] = None) -> None:
+        """A fresh state (blending from ``q`` [rad] if given); detaches from the Sim."""
+    def tick(self, gyro_raw: Optional[Sequence[int]] = None, dt: Optional[float] = None) -> WalkOutput:
+        """One control tick without a simulator (raw CM730 gyro counts in)."""
+    def step(self, sim: Sim, n: int = 1) -> None:
+        """``n`` physics steps of ``sim`` driven by the engine (attaches on the first call)."""
+    @property
+    def sim(self) -> Optional[Sim]: ...
+    @property
+    def output(self) -> WalkOutput: ...
+    def summary(self) -> Optional[Dict[str, Any]]:
+        """The walk so far on the attached Sim (``hsl-sim walk``'s summary), None before ``step``."""
 
 def _sim_from_pickle(
     urdf: Optional[_Path],

@@ -69,7 +69,36 @@ EXPECTED = {
     ("sim", "Record.InvalidTime"): "RecordInvalidTimeError",
     ("sim", "Record.Finished"): "RecordFinishedError",
     ("sim", "Record.Exists"): "RecordExistsError",
+    ("motion", "Io"): "MotionFileNotFoundError",
+    ("motion", "Io(other)"): "MotionIOError",
+    ("motion", "Syntax"): "ParamSyntaxError",
+    ("motion", "NotANumber"): "ParamNotANumberError",
+    ("motion", "UnknownKey"): "UnknownParamKeyError",
+    ("motion", "DuplicateKey"): "DuplicateParamKeyError",
+    ("motion", "MissingKey"): "MissingParamKeyError",
+    ("motion", "MissingSection"): "MissingParamSectionError",
+    ("motion", "UnknownParam"): "UnknownParamError",
+    ("motion", "InvalidParam"): "InvalidWalkParamError",
+    ("motion", "Robot"): "MotionRobotError",
+    ("motion", "Kin"): "UnsupportedChainError",  # a KinError carried: its own kinematics class
+    ("motion", "NonFinite"): "MotionNonFiniteError",
+    ("motion", "BadTimeStep"): "BadTimeStepError",
+    ("motion", "SensorRange"): "SensorRangeError",
+    ("motion", "Ik"): "WalkIkError",
+    ("motion", "StateMismatch"): "EngineStateMismatchError",
+    ("walk", "Io"): "WalkFileNotFoundError",
+    ("walk", "Io(other)"): "WalkIOError",
+    ("walk", "CommandLine"): "CommandLineError",
+    ("walk", "NoCommands"): "NoCommandsError",
+    ("walk", "MissingJoint"): "WalkMissingJointError",
+    ("walk", "ControlPeriod"): "ControlPeriodError",
+    # the errors a walk carries surface as their own classes
+    ("walk", "Motion"): "BadTimeStepError",
+    ("walk", "Servo"): "RegisterOutOfRangeError",
+    ("walk", "Sim"): "UnknownJointError",
 }
+# Carried errors (a class shared with the variant it carries), exempt from "distinct variants, distinct classes".
+CARRIED = {("motion", "Kin"), ("walk", "Motion"), ("walk", "Servo"), ("walk", "Sim")}
 # RecordError::Write (an mcap I/O failure) maps to RecordWriteError in errors.rs; it has no sample
 # because an mcap::McapError cannot be made without a failing writer.
 
@@ -82,16 +111,21 @@ def test_every_variant_maps_to_its_own_class():
         assert cls.__name__ == EXPECTED[key], key
         assert cls is getattr(hsl, cls.__name__), "every class is public in hsl"
         assert issubclass(cls, hsl.HslError)
-        bases = (hsl.HslError, hsl.KinError, hsl.SimError, hsl.ConfigError, hsl.ServoError, hsl.SensorRawError, hsl.RecordError)
+        bases = (hsl.HslError, hsl.KinError, hsl.SimError, hsl.ConfigError, hsl.ServoError, hsl.SensorRawError,
+                 hsl.RecordError, hsl.MotionError, hsl.WalkError)
         assert cls not in bases, f"{key} fell through to a base class"
-        crate_base = hsl.KinError if key[0] == "kin" else hsl.SimError
+        if key in CARRIED:
+            continue
+        crate_base = {"kin": hsl.KinError, "sim": hsl.SimError, "motion": hsl.MotionError, "walk": hsl.WalkError}[key[0]]
         assert issubclass(cls, crate_base)
         group = {"Config": hsl.ConfigError, "Servo": hsl.ServoError, "SensorRaw": hsl.SensorRawError,
                  "Record": hsl.RecordError}.get(key[1].split(".")[0])
         if group is not None:  # nested core enums (SimError::Config(ConfigError::..) etc.)
             assert issubclass(cls, group) and cls is not group
+    assert issubclass(hsl.WalkError, hsl.SimError) and not issubclass(hsl.MotionError, hsl.SimError)
     # Distinct variants, distinct classes.
-    assert len(set(seen.values())) == len(seen)
+    own = {k: c for k, c in seen.items() if k not in CARRIED}
+    assert len(set(own.values())) == len(own)
     for name in set(EXPECTED.values()):
         assert name in hsl.__all__
 

@@ -15,7 +15,15 @@
 //!     │   └── ConfigIOError(OSError) └── ConfigFileNotFoundError(FileNotFoundError), ConfigParseError, ...
 //!     ├── ServoError                RegisterOutOfRangeError, GoalAngleOutOfRangeError, ...
 //!     ├── SensorRawError            UnknownFootError, BadRectangleError, SensorNonFiniteError
-//!     └── RecordError               RecordCreateError(OSError), RecordExistsError(FileExistsError), ...
+//!     ├── RecordError               RecordCreateError(OSError), RecordExistsError(FileExistsError), ...
+//!     └── WalkError                 every hsl_sim::walk::WalkError variant (its Motion, Servo and Sim
+//!         │                         variants map to the class of the error they carry)
+//!         └── WalkIOError(OSError) └── WalkFileNotFoundError, CommandLineError, ControlPeriodError, ...
+//! └── MotionError                   every hsl_motion::MotionError variant (its Kin variant: the KinError class)
+//!     ├── MotionIOError(OSError)    └── MotionFileNotFoundError(FileNotFoundError)
+//!     ├── ParamSyntaxError, InvalidWalkParamError, UnknownParamKeyError, ... (ValueError: parameter files)
+//!     ├── UnknownParamError(AttributeError)   a parameter name set or read in code
+//!     └── WalkIkError, MotionNonFiniteError, BadTimeStepError, SensorRangeError, ...  (a control tick)
 //! ```
 //!
 //! Each core enum is `#[non_exhaustive]`, so each `match` below names every variant it knows and has one
@@ -43,6 +51,7 @@ enum Builtin {
     Value,
     Lookup,
     Arithmetic,
+    Attribute,
 }
 
 macro_rules! exceptions {
@@ -132,6 +141,31 @@ exceptions! {
     StateMismatch = "StateMismatchError": Sim, Value, "A state (or state bytes) of another model, or corrupt state bytes.";
     UnknownRegister = "UnknownRegisterError": Servo, Lookup, "A control-table address or register the servo handle does not model (or a passive joint's servo).";
     ReadOnlyRegister = "ReadOnlyRegisterError": Servo, Value, "A write to a read-only servo register (present position, speed, load, moving).";
+    Walk = "WalkError": Sim, None, "A walk in the simulator (hsl_sim::walk) could not be set up or run.";
+    WalkIo = "WalkIOError": Walk, OsError, "A walk command file could not be read.";
+    WalkFileNotFound = "WalkFileNotFoundError": WalkIo, FileNotFound, "A walk command file does not exist.";
+    CommandLine = "CommandLineError": Walk, Value, "A line of a walk command file that is not `t vx vy yaw_rate` or `t stop` within range.";
+    NoCommands = "NoCommandsError": Walk, Value, "A walk command file without a command.";
+    WalkMissingJoint = "WalkMissingJointError": Walk, Lookup, "The robot lacks a joint the walking engine drives (it needs the MRL-HSL's 20 joints).";
+    ControlPeriod = "ControlPeriodError": Walk, Value, "The engine's control period is not a whole number of the simulation's steps.";
+    Motion = "MotionError": Hsl, None, "An error of the walking engines (hsl-motion).";
+    MotionIo = "MotionIOError": Motion, OsError, "A walking parameter file could not be read.";
+    MotionFileNotFound = "MotionFileNotFoundError": MotionIo, FileNotFound, "A walking parameter file does not exist.";
+    ParamSyntax = "ParamSyntaxError": Motion, Value, "A line of a walking parameter file that is not valid in its format.";
+    ParamNotANumber = "ParamNotANumberError": Motion, Value, "A parameter file value that is not a number (or not an integer where one is wanted).";
+    UnknownParamKey = "UnknownParamKeyError": Motion, Value, "A key a walking parameter file has but its format does not know.";
+    DuplicateParamKey = "DuplicateParamKeyError": Motion, Value, "A key given twice in a walking parameter file.";
+    MissingParamKey = "MissingParamKeyError": Motion, Value, "A key a walking parameter file must have (OP3 param.yaml) is missing.";
+    MissingParamSection = "MissingParamSectionError": Motion, Value, "A walking parameter file without its section ([Walking Config]).";
+    InvalidWalkParam = "InvalidWalkParamError": Motion, Value, "A walking parameter outside its valid range (from a file or set in code; nothing was changed).";
+    UnknownParam = "UnknownParamError": Motion, Attribute, "A walking parameter name that the engine's parameter set does not have.";
+    MotionRobot = "MotionRobotError": Motion, Value, "The robot description lacks something the walking engines need.";
+    MotionNonFinite = "MotionNonFiniteError": Motion, Value, "A walk command or tick input that is NaN or infinite.";
+    BadTimeStep = "BadTimeStepError": Motion, Value, "A tick time step that is not positive, or not the ZMP walk's control period.";
+    SensorRange = "SensorRangeError": Motion, Value, "A raw sensor count (the CM730 gyro) outside the sensor's range.";
+    WalkIk = "WalkIkError": Motion, None, "With the IK policy `error`: a leg cannot reach its planned foot pose within the joint limits.";
+    EngineStateMismatch = "EngineStateMismatchError": Motion, Value, "A state of one walking engine passed to the other.";
+    WalkerAttached = "WalkerAttachedError": Motion, None, "Walker.tick() while the walker steps a Sim, or Walker.step() with another Sim than its own (call reset() first).";
 }
 
 static CLASSES: PyOnceLock<Vec<Py<PyType>>> = PyOnceLock::new();
@@ -146,6 +180,7 @@ fn builtin_type<'py>(py: Python<'py>, b: Builtin) -> Option<Bound<'py, PyType>> 
         Builtin::Value => py.get_type::<e::PyValueError>(),
         Builtin::Lookup => py.get_type::<e::PyLookupError>(),
         Builtin::Arithmetic => py.get_type::<e::PyArithmeticError>(),
+        Builtin::Attribute => py.get_type::<e::PyAttributeError>(),
     })
 }
 
@@ -440,6 +475,99 @@ fn record_class(e: &hsl_sim::RecordError) -> Exc {
         R::Finished { .. } => Exc::RecordFinished,
         R::Exists { .. } => Exc::RecordExists,
         _ => Exc::Record,
+    }
+}
+
+/// The class of a walking-engine error. Exhaustive over the variants hsl-motion has today; the enum is
+/// `#[non_exhaustive]`, so a variant added later maps to `MotionError` until it gets its own class.
+pub fn motion_class(e: &hsl_motion::MotionError) -> Exc {
+    use hsl_motion::MotionError as M;
+    match e {
+        M::Io { kind, .. } => {
+            if *kind == std::io::ErrorKind::NotFound {
+                Exc::MotionFileNotFound
+            } else {
+                Exc::MotionIo
+            }
+        }
+        M::Syntax { .. } => Exc::ParamSyntax,
+        M::NotANumber { .. } => Exc::ParamNotANumber,
+        M::UnknownKey { .. } => Exc::UnknownParamKey,
+        M::DuplicateKey { .. } => Exc::DuplicateParamKey,
+        M::MissingKey { .. } => Exc::MissingParamKey,
+        M::MissingSection { .. } => Exc::MissingParamSection,
+        M::UnknownParam { .. } => Exc::UnknownParam,
+        M::InvalidParam { .. } => Exc::InvalidWalkParam,
+        M::Robot { .. } => Exc::MotionRobot,
+        M::Kin(k) => kin_class(k),
+        M::NonFinite { .. } => Exc::MotionNonFinite,
+        M::BadTimeStep { .. } => Exc::BadTimeStep,
+        M::SensorRange { .. } => Exc::SensorRange,
+        M::Ik { .. } => Exc::WalkIk,
+        M::StateMismatch { .. } => Exc::EngineStateMismatch,
+        _ => Exc::Motion,
+    }
+}
+
+/// The POSIX errno of an I/O error kind (ENOENT, EACCES, EISDIR), EIO for the rest.
+fn errno_of(kind: std::io::ErrorKind) -> i32 {
+    use std::io::ErrorKind as E;
+    match kind {
+        E::NotFound => 2,
+        E::PermissionDenied => 13,
+        E::IsADirectory => 21,
+        _ => 5,
+    }
+}
+
+/// A walking-engine error as a Python exception.
+pub fn motion_err(py: Python<'_>, e: &hsl_motion::MotionError) -> PyErr {
+    match e {
+        hsl_motion::MotionError::Io { path, kind, .. } => {
+            os_err(py, motion_class(e), errno_of(*kind), e.to_string(), path)
+        }
+        hsl_motion::MotionError::Kin(k) => kin_err(py, k, None),
+        _ => err(py, motion_class(e), e.to_string()),
+    }
+}
+
+/// The class of a simulated walk's error. Exhaustive over the variants hsl-sim's walk has today; a variant
+/// added later maps to `WalkError` until it gets its own class.
+pub fn walk_class(e: &hsl_sim::walk::WalkError) -> Exc {
+    use hsl_sim::walk::WalkError as W;
+    match e {
+        W::Io { source, .. } => {
+            if source.kind() == std::io::ErrorKind::NotFound {
+                Exc::WalkFileNotFound
+            } else {
+                Exc::WalkIo
+            }
+        }
+        W::CommandLine { .. } => Exc::CommandLine,
+        W::NoCommands { .. } => Exc::NoCommands,
+        W::MissingJoint { .. } => Exc::WalkMissingJoint,
+        W::ControlPeriod { .. } => Exc::ControlPeriod,
+        W::Motion(m) => motion_class(m),
+        W::Servo(v) => servo_class(v),
+        W::Sim(s) => sim_class(s),
+        _ => Exc::Walk,
+    }
+}
+
+/// A simulated walk's error as a Python exception (the errors it carries as their own exceptions).
+pub fn walk_err(py: Python<'_>, e: &hsl_sim::walk::WalkError) -> PyErr {
+    use hsl_sim::walk::WalkError as W;
+    match e {
+        W::Io { path, source } => os_err(
+            py,
+            walk_class(e),
+            source.raw_os_error().unwrap_or(errno_of(source.kind())),
+            e.to_string(),
+            path,
+        ),
+        W::Motion(m) => motion_err(py, m),
+        W::Sim(s) => sim_err(py, s),
+        _ => err(py, walk_class(e), e.to_string()),
     }
 }
 
@@ -820,6 +948,221 @@ pub fn sim_samples() -> Vec<(&'static str, hsl_sim::SimError)> {
     out
 }
 
+/// One instance of every `MotionError` variant.
+pub fn motion_samples() -> Vec<(&'static str, hsl_motion::MotionError)> {
+    use hsl_motion::MotionError as M;
+    let f = || "config.ini".to_string();
+    vec![
+        (
+            "Io",
+            M::Io {
+                path: "/nonexistent/config.ini".into(),
+                kind: std::io::ErrorKind::NotFound,
+                message: "No such file or directory".into(),
+            },
+        ),
+        (
+            "Io(other)",
+            M::Io {
+                path: "/".into(),
+                kind: std::io::ErrorKind::IsADirectory,
+                message: "Is a directory".into(),
+            },
+        ),
+        (
+            "Syntax",
+            M::Syntax {
+                source_name: f(),
+                line: 3,
+                what: "not `key = value`".into(),
+            },
+        ),
+        (
+            "NotANumber",
+            M::NotANumber {
+                source_name: f(),
+                line: 3,
+                key: "x_offset".into(),
+                text: "ten".into(),
+                expected: "a number",
+            },
+        ),
+        (
+            "UnknownKey",
+            M::UnknownKey {
+                source_name: f(),
+                line: 3,
+                key: "foot_hieght".into(),
+                section: "[Walking Config]".into(),
+                known: "foot_height".into(),
+            },
+        ),
+        (
+            "DuplicateKey",
+            M::DuplicateKey {
+                source_name: f(),
+                line: 4,
+                key: "x_offset".into(),
+                first_line: 3,
+            },
+        ),
+        (
+            "MissingKey",
+            M::MissingKey {
+                source_name: "param.yaml".into(),
+                key: "x_offset".into(),
+            },
+        ),
+        (
+            "MissingSection",
+            M::MissingSection {
+                source_name: f(),
+                section: "[Walking Config]".into(),
+            },
+        ),
+        (
+            "UnknownParam",
+            M::UnknownParam {
+                engine: "darwin",
+                key: "foot_hieght".into(),
+                known: "foot_height".into(),
+            },
+        ),
+        (
+            "InvalidParam",
+            M::InvalidParam {
+                source_name: "parameters".into(),
+                line: None,
+                key: "dsp_ratio".into(),
+                value: 1.0,
+                unit: "",
+                what: "must be in [0, 1)".into(),
+            },
+        ),
+        (
+            "Robot",
+            M::Robot {
+                source_name: "robot.urdf".into(),
+                what: "no sole box".into(),
+            },
+        ),
+        (
+            "Kin",
+            M::Kin(hsl_kin::KinError::UnsupportedChain {
+                chain: "r_leg".into(),
+                what: "not 6 joints".into(),
+            }),
+        ),
+        (
+            "NonFinite",
+            M::NonFinite {
+                what: "command.vx",
+                value: f64::NAN,
+            },
+        ),
+        (
+            "BadTimeStep",
+            M::BadTimeStep {
+                dt: -1.0,
+                what: "not positive",
+            },
+        ),
+        (
+            "SensorRange",
+            M::SensorRange {
+                sensor: "gyro",
+                channel: 0,
+                value: 2000,
+                max: 1023,
+            },
+        ),
+        (
+            "Ik",
+            M::Ik {
+                side: "left",
+                status: hsl_motion::LegStatus::Held,
+            },
+        ),
+        (
+            "StateMismatch",
+            M::StateMismatch {
+                engine: "darwin",
+                state: "zmp",
+            },
+        ),
+    ]
+}
+
+/// One instance of every `WalkError` variant (the carried Motion, Servo and Sim errors once each).
+pub fn walk_samples() -> Vec<(&'static str, hsl_sim::walk::WalkError)> {
+    use hsl_sim::walk::WalkError as W;
+    vec![
+        (
+            "Io",
+            W::Io {
+                path: "/nonexistent/commands.txt".into(),
+                source: std::io::ErrorKind::NotFound.into(),
+            },
+        ),
+        (
+            "Io(other)",
+            W::Io {
+                path: "/".into(),
+                source: std::io::ErrorKind::PermissionDenied.into(),
+            },
+        ),
+        (
+            "CommandLine",
+            W::CommandLine {
+                path: "commands.txt".into(),
+                line: 2,
+                message: "expected `t vx vy yaw_rate`".into(),
+            },
+        ),
+        (
+            "NoCommands",
+            W::NoCommands {
+                path: "commands.txt".into(),
+            },
+        ),
+        (
+            "MissingJoint",
+            W::MissingJoint {
+                joint: "l_knee".into(),
+            },
+        ),
+        (
+            "ControlPeriod",
+            W::ControlPeriod {
+                period: 0.008,
+                dt: 0.003,
+            },
+        ),
+        (
+            "Motion",
+            W::Motion(hsl_motion::MotionError::BadTimeStep {
+                dt: 0.0,
+                what: "not positive",
+            }),
+        ),
+        (
+            "Servo",
+            W::Servo(hsl_sim::ServoError::RegisterOutOfRange {
+                joint: "l_knee".into(),
+                register: "p_gain",
+                value: 300,
+                unit: "",
+                min: 0,
+                max: 254,
+            }),
+        ),
+        (
+            "Sim",
+            W::Sim(hsl_sim::SimError::UnknownJoint("tail".into())),
+        ),
+    ]
+}
+
 /// `_error_samples()`: a list of `(crate, variant, exception)` with one exception per core error
 /// variant, converted by the same functions the API uses. For tests.
 #[pyfunction]
@@ -830,6 +1173,12 @@ pub fn _error_samples(py: Python<'_>) -> Vec<(&'static str, &'static str, Py<PyA
     }
     for (name, e) in sim_samples() {
         out.push(("sim", name, sim_err(py, &e).into_value(py).into_any()));
+    }
+    for (name, e) in motion_samples() {
+        out.push(("motion", name, motion_err(py, &e).into_value(py).into_any()));
+    }
+    for (name, e) in walk_samples() {
+        out.push(("walk", name, walk_err(py, &e).into_value(py).into_any()));
     }
     out
 }

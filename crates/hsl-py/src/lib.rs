@@ -1,4 +1,4 @@
-//! `hsl._hsl`: the Python extension module of hsl, a thin binding over `hsl-kin` and `hsl-sim`.
+//! `hsl._hsl`: the Python extension module of hsl, a thin binding over `hsl-kin`, `hsl-sim` and `hsl-motion`.
 //!
 //! Users import `hsl` (python/hsl/__init__.py), which re-exports what is public here. No algorithm lives
 //! in this crate: each function converts numpy arrays to the core crates' slices and back, releases the
@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 
 mod errors;
 mod kin;
+mod motion;
 mod servo;
 mod sim;
 mod view;
@@ -24,6 +25,11 @@ fn _hsl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<servo::PyServo>()?;
     m.add_function(wrap_pyfunction!(sim::_sim_from_pickle, m)?)?;
     m.add_class::<sim::PyRecorder>()?;
+    m.add_class::<motion::PyWalkParams>()?;
+    m.add_class::<motion::PyWalker>()?;
+    m.add_class::<motion::PyWalkOutput>()?;
+    m.add_function(wrap_pyfunction!(motion::_builtin_urdf, m)?)?;
+    m.add_function(wrap_pyfunction!(motion::_builtin_robot_toml, m)?)?;
     m.add_function(wrap_pyfunction!(errors::_error_samples, m)?)?;
     Ok(())
 }
