@@ -16,6 +16,22 @@ def test_registered_on_import():
 def test_check_env_passes():
     env = gym.make("hsl/Stand-v0", max_episode_seconds=0.5)
     check_env(env.unwrapped, skip_render_check=True)
+    env = gym.make("hsl/Stand-v0", max_episode_seconds=0.5, render_mode="rgb_array")
+    check_env(env.unwrapped)  # with the render check
+
+
+def test_rgb_array_rendering():
+    # Stable-Baselines3's make_vec_env passes render_mode="rgb_array"; other modes are refused by name
+    env = gym.make("hsl/Stand-v0", render_mode="rgb_array", width=160, height=120)
+    assert "rgb_array" in env.metadata["render_modes"] and env.metadata["render_fps"] == 50
+    env.reset(seed=0)
+    img = env.render()
+    assert img.shape == (120, 160, 3) and img.dtype == np.uint8
+    with pytest.raises(ValueError, match="render_mode"):
+        gym.make("hsl/Stand-v0", render_mode="ansi")
+    plain = gym.make("hsl/Stand-v0")
+    plain.reset(seed=0)
+    assert plain.render() is None
 
 
 def test_seeded_reset_and_standing_reward():

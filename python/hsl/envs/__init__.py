@@ -1,7 +1,9 @@
 """Gymnasium environments of hsl (needs ``pip install gymnasium``, or ``pip install hsl[gym]``).
 
-``import hsl`` registers them when gymnasium is installed; ``gymnasium.make("hsl/Stand-v0")`` then
-builds :class:`hsl.envs.stand.StandEnv`.
+``import hsl`` registers them when gymnasium is installed: ``gymnasium.make("hsl/Stand-v0")`` builds
+:class:`hsl.envs.stand.StandEnv` (standing balance), ``gymnasium.make("hsl/Walk-v0")``
+:class:`hsl.envs.walk.WalkEnv` (velocity-command following on the walking engine). Both render with
+``render_mode="rgb_array"`` (:mod:`hsl.render`).
 """
 
 from __future__ import annotations
@@ -9,12 +11,14 @@ from __future__ import annotations
 __all__ = ["register_envs", "ENV_IDS"]
 
 #: The environment ids this package registers.
-ENV_IDS = ("hsl/Stand-v0",)
+ENV_IDS = ("hsl/Stand-v0", "hsl/Walk-v0")
 
 
 def register_envs() -> None:
-    """Registers ``hsl/Stand-v0`` with gymnasium (idempotent)."""
+    """Registers ``hsl/Stand-v0`` and ``hsl/Walk-v0`` with gymnasium (idempotent)."""
     from gymnasium.envs.registration import register, registry
 
     if "hsl/Stand-v0" not in registry:
         register(id="hsl/Stand-v0", entry_point="hsl.envs.stand:StandEnv")
+    if "hsl/Walk-v0" not in registry:
+        register(id="hsl/Walk-v0", entry_point="hsl.envs.walk:WalkEnv")

@@ -18,6 +18,10 @@ torques [N m] normalised by each servo's stall torque.
 Termination: the robot has fallen (chest tilted more than ``max_tilt`` [rad] or chest height below
 ``min_height_fraction`` of its start). Truncation: ``max_episode_seconds`` of simulated time.
 
+Rendering: ``render_mode="rgb_array"`` draws the robot with :class:`hsl.render.Renderer` (flat-shaded
+collision boxes over a checkered floor, a camera following the chest), one frame per control step
+(``metadata["render_fps"]`` = 50 at the default ``control_dt``); ``width``/``height`` set its size [px].
+
 Seeding: ``reset(seed=...)`` seeds gymnasium's ``np_random``, which draws the initial goal offsets
 (uniform within ``init_noise`` [rad]) and the simulator's sensor-noise seed; the robot then settles
 for ``settle_seconds`` before the first observation. The same seed gives the same episode.
@@ -40,7 +44,7 @@ __all__ = ["StandEnv"]
 class StandEnv(gym.Env):
     """Standing balance of the MRL-HSL humanoid (see the module docstring for the spaces)."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
 
     def __init__(
         self,
@@ -53,13 +57,22 @@ class StandEnv(gym.Env):
         max_tilt: float = 0.8,
         min_height_fraction: float = 0.7,
         render_mode: Optional[str] = None,
+        width: int = 320,
+        height: int = 240,
     ) -> None:
-        if render_mode is not None:
-            raise ValueError("hsl/Stand-v0 does not render; record an MCAP with Sim.record instead")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode: expected None or one of {self.metadata['render_modes']}, got {render_mode!r} "
+                "(for a 3D replay, record an MCAP with Sim.record and open it with python -m hsl.view)"
+            )
+        self.render_mode = render_mode
+        self._renderer = None
+        self._size = (int(width), int(height))
         self.sim = Sim()
         self.n = self.sim.num_joints
         self.substeps = max(1, int(round(control_dt / self.sim.dt)))
         self.control_dt = self.substeps * self.sim.dt
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.control_dt))}
         self.max_steps = int(round(max_episode_seconds / self.control_dt))
         self.action_scale = float(action_scale)
         self.effort_weight = float(effort_weight)
@@ -112,3 +125,13 @@ class StandEnv(gym.Env):
         truncated = self._steps >= self.max_steps
         info = {"time": self.sim.time, "upright": upright, "chest_height": height}
         return self._obs(), float(reward), bool(fallen), bool(truncated and not fallen), info
+
+    def render(self):
+        """The (height, width, 3) uint8 image of the robot now (``render_mode="rgb_array"``), else None."""
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            from ..render import Renderer
+
+            self._renderer = Renderer(*self._size)
+        return self._renderer.render(self.sim)

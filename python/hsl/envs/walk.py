@@ -1,0 +1,318 @@
+"""``hsl/Walk-v0``: follow a commanded velocity with the simulated MRL-HSL, on top of its walking engine.
+
+Each episode the robot stands in the walking engine's walk-ready pose on a flat floor and is given a
+velocity command (``options={"command": (vx, vy, yaw_rate)}`` in ``reset``, or drawn uniformly from
+``command_range``); the engine (:class:`hsl.motion.Walker`, ``gait``) walks, and the policy corrects it.
+
+Action (float32, 20 values in [-1, 1]): a **residual** on the engine's goals, ``action_scale`` [rad] per
+unit, one per joint in ID order, added to every engine tick's goals (8 ms) until the next action. A zero
+action is the engine's own walk, so a policy starts from a gait that already walks.
+
+Observation (float32, 45 values): what the robot senses and what its own engine knows, not the
+simulator's state: the encoder angles [rad] (20, ID order, quantised to 4096 ticks per turn), the IMU's
+specific force [m/s^2] (3) and angular rate [rad/s] (3) in its frame, the FSR forces [N] (8: the right
+foot's four, then the left's), the command (3: vx, vy [m/s], yaw_rate [rad/s]), the engine's phase as
+(sin, cos) (2), the command the engine is executing after its acceleration limits (3) and its planned
+support (3, one-hot: double, right, left).
+
+Reward per step (``control_dt``): ``w_track * exp(-|v_xy - cmd_xy|^2 / 0.01) + w_yaw * exp(-(yaw_rate -
+cmd_yaw)^2 / 0.04) + w_upright * cos(tilt) + alive - w_action * mean(action^2)``, with v_xy the chest's
+ground velocity in its heading frame and yaw_rate its turn rate over the step [m/s, rad/s] (measured
+in the simulator: the reward may use what the robot cannot sense).
+
+Termination: a fall (chest tilt above ``max_tilt`` [rad] or chest below ``min_height_fraction`` of its
+start). Truncation: ``max_episode_seconds``.
+
+Domain randomization (``randomize=True``, the default; each episode, from the reset's seed): link masses
+(x U(1 - mass, 1 + mass), the inertias with them), floor friction (x U(1 - friction, 1 + friction)), the
+leg servos' P gain registers (32 + an integer in [-gain, gain]), a goal latency (0 to ``latency`` engine
+ticks: the servos get each goal that many ticks late) and sensor noise (the simulator's noise model, plus
+Gaussian noise of ``obs_noise`` times each observation group's scale). ``randomize=False`` switches all of
+it off (exact sensors, nominal robot). The same seed gives the same episode, byte for byte.
+
+Rendering: ``render_mode="rgb_array"`` draws the robot with :class:`hsl.render.Renderer` (a camera that
+follows the chest), ``metadata["render_fps"]`` frames per second of simulated time.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import pathlib
+import re
+from typing import Any, Dict, Optional, Sequence, Tuple
+
+import numpy as np
+
+import gymnasium as gym
+from gymnasium import spaces
+
+from .._hsl import Sim, Walker, _builtin_robot_toml, _builtin_urdf
+
+__all__ = ["WalkEnv", "robot_files"]
+
+_LEG_IDS = range(7, 19)
+
+
+def robot_files(directory: pathlib.Path, mass_scales: Optional[np.ndarray], friction_scale: float) -> Tuple[pathlib.Path, pathlib.Path]:
+    """The built-in robot with every link's mass and inertia scaled by `mass_scales` (one per ``<inertial>``,
+    URDF order) written to `directory`/robot.urdf, and its robot.toml with the floor friction scaled by
+    `friction_scale` to `directory`/robot.toml. Returns (urdf, config)."""
+    text = _builtin_urdf()
+    if mass_scales is not None:
+        parts = re.split(r"(<inertial>.*?</inertial>)", text, flags=re.S)
+        k = 0
+        for i, part in enumerate(parts):
+            if part.startswith("<inertial>"):
+                s = float(mass_scales[k])
+                k += 1
+
+                def scale(m: "re.Match[str]") -> str:
+                    return f'{m.group(1)}="{float(m.group(2)) * s:.10g}"'
+
+                parts[i] = re.sub(r'(value|ixx|ixy|ixz|iyy|iyz|izz)="([^"]+)"', scale, part)
+        text = "".join(parts)
+    urdf = directory / "robot.urdf"
+    urdf.write_text(text)
+    toml, n = re.subn(
+        r"(\[contact\][^\[]*?\nfriction = )([0-9.eE+-]+)",
+        lambda m: f"{m.group(1)}{float(m.group(2)) * friction_scale:.10g}",
+        _builtin_robot_toml(),
+        count=1,
+    )
+    if n != 1:
+        raise RuntimeError("the built-in robot.toml has no [contact] friction to randomize")
+    config = directory / "robot.toml"
+    config.write_text(toml)
+    return urdf, config
+
+
+def _count_inertials() -> int:
+    return len(re.findall(r"<inertial>", _builtin_urdf()))
+
+
+class WalkEnv(gym.Env):
+    """Velocity-command following on the walking engine (see the module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+
+    def __init__(
+        self,
+        gait: str = "darwin",
+        max_episode_seconds: float = 10.0,
+        control_dt: float = 0.04,
+        action_scale: float = 0.1,
+        command_range: Sequence[Tuple[float, float]] = ((0.0, 0.3), (-0.05, 0.05), (-0.2, 0.2)),
+        randomize: bool = True,
+        mass: float = 0.1,
+        friction: float = 0.3,
+        gain: int = 4,
+        latency: int = 2,
+        obs_noise: float = 0.01,
+        settle_seconds: float = 0.5,
+        max_tilt: float = 0.8,
+        min_height_fraction: float = 0.7,
+        weights: Optional[Dict[str, float]] = None,
+        render_mode: Optional[str] = None,
+        width: int = 320,
+        height: int = 240,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: expected None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.walker = Walker(gait)
+        self.tick_dt = self.walker.control_period
+        self.ticks = max(1, int(round(control_dt / self.tick_dt)))
+        self.control_dt = self.ticks * self.tick_dt
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.control_dt))}
+        self.max_steps = int(round(max_episode_seconds / self.control_dt))
+        cr = np.asarray(command_range, dtype=np.float64)
+        if cr.shape != (3, 2) or not np.all(np.isfinite(cr)) or np.any(cr[:, 0] > cr[:, 1]):
+            raise ValueError(f"command_range: expected 3 finite (low, high) pairs, got {command_range}")
+        for name, v in (("mass", mass), ("friction", friction), ("obs_noise", obs_noise)):
+            if not (np.isfinite(v) and 0 <= v < 1):
+                raise ValueError(f"{name}: expected a fraction in [0, 1), got {v}")
+        if not (0 <= int(gain) <= 30) or not (0 <= int(latency) <= 10):
+            raise ValueError(f"gain, latency: expected 0..30 units and 0..10 ticks, got {gain}, {latency}")
+        self.command_range = cr
+        self.action_scale = float(action_scale)
+        self.randomize = bool(randomize)
+        self.mass, self.friction, self.gain, self.latency = float(mass), float(friction), int(gain), int(latency)
+        self.obs_noise = float(obs_noise)
+        self.settle_steps = int(round(settle_seconds / 0.001))
+        self.max_tilt = float(max_tilt)
+        self.min_height_fraction = float(min_height_fraction)
+        self.weights = {"track": 1.0, "yaw": 0.5, "upright": 0.5, "alive": 0.5, "action": 0.1}
+        if weights:
+            unknown = set(weights) - set(self.weights)
+            if unknown:
+                raise ValueError(f"weights: unknown terms {sorted(unknown)} (known: {sorted(self.weights)})")
+            self.weights.update({k: float(v) for k, v in weights.items()})
+        self._tmp = tempfile.TemporaryDirectory(prefix="hsl-walk-")
+        self._n_inertials = _count_inertials()
+        self.sim = Sim(noise=False)
+        self.n = self.sim.num_joints
+        lo, hi = self.sim.joint_limits.T
+        big = 1e4
+        low = np.concatenate([lo - 0.1, np.full(6, -big), np.zeros(8), -np.full(3, big), -np.ones(2), -np.full(3, big), np.zeros(3)])
+        high = np.concatenate([hi + 0.1, np.full(6, big), np.full(8, big), np.full(3, big), np.ones(2), np.full(3, big), np.ones(3)])
+        self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self.n,), dtype=np.float32)
+        # observation group scales for the added noise: angles [rad], accel [m/s^2], gyro [rad/s], FSR [N]
+        self._noise_scale = np.concatenate([np.full(20, 1.0), np.full(3, 10.0), np.full(3, 1.0), np.full(8, 10.0)])
+        self._renderer = None
+        self._width, self._height = int(width), int(height)
+        self.command = np.zeros(3)
+        self._steps = 0
+        self._latency = 0
+        self._queue: list = []
+        self._out = None
+
+    # -- episode --------------------------------------------------------------------------------------
+
+    def _make_sim(self, seed: int) -> Sim:
+        rng = self.np_random
+        if not self.randomize:
+            return Sim(seed=seed, noise=False)
+        scales = rng.uniform(1 - self.mass, 1 + self.mass, size=self._n_inertials)
+        fr = float(rng.uniform(1 - self.friction, 1 + self.friction))
+        urdf, config = robot_files(pathlib.Path(self._tmp.name), scales, fr)
+        return Sim.from_urdf(urdf, config=config, seed=seed, noise=True)
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        super().reset(seed=seed)
+        rng = self.np_random
+        sim_seed = int(rng.integers(0, 2**63 - 1))
+        self.sim = self._make_sim(sim_seed)
+        if options and "command" in options:
+            c = np.asarray(options["command"], dtype=np.float64)
+            if c.shape != (3,) or not np.all(np.isfinite(c)):
+                raise ValueError(f"options['command']: expected (vx, vy, yaw_rate), got {options['command']}")
+            self.command = c
+        else:
+            self.command = rng.uniform(self.command_range[:, 0], self.command_range[:, 1])
+        if self.randomize:
+            self._latency = int(rng.integers(0, self.latency + 1))
+            gains = 32 + rng.integers(-self.gain, self.gain + 1, size=12)
+        else:
+            self._latency = 0
+            gains = np.full(12, 32)
+        for i, g in zip(_LEG_IDS, gains):
+            self.sim.servo(i).p_gain = int(g)
+        # Start in the engine's walk-ready pose, the soles flat on the floor: the chest placed where the
+        # engine's plan puts it over its soles (odometry frame = the ground).
+        self.walker.reset()
+        self.walker.command(*self.command)
+        self.walker.stop()
+        out = self.walker.tick(dt=self.tick_dt)
+        ready = out.goals
+        self.sim.set_joint_positions(ready)
+        self.sim.set_goals(ready)
+        chest = out.odom_from_chest
+        self.sim.set_base_pose(chest[:3, 3] + [0.0, 0.0, 0.002], _quaternion(chest[:3, :3]))
+        self.sim.step(self.settle_steps)
+        self.walker.start()
+        self._queue = [ready.copy() for _ in range(self._latency)]
+        self._out = out
+        self._steps = 0
+        self._z0 = float(self.sim.base_position[2])
+        self._last_action = np.zeros(self.n)
+        return self._obs(), self._info(0.0, np.zeros(3))
+
+    # -- stepping -------------------------------------------------------------------------------------
+
+    def step(self, action: Any):
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        if a.shape != (self.n,):
+            raise ValueError(f"action: expected {self.n} values, got {a.shape}")
+        p0 = np.asarray(self.sim.base_position, dtype=np.float64).copy()
+        yaw0 = _yaw(self.sim.base_quaternion)
+        lo, hi = self.sim.joint_limits.T
+        for _ in range(self.ticks):
+            out = self.walker.tick(gyro_raw=[int(g) for g in self.sim.imu_gyro_raw], dt=self.tick_dt)
+            goals = np.clip(out.goals + self.action_scale * a, lo, hi)
+            self._queue.append(goals)
+            self.sim.set_goals(self._queue.pop(0))
+            self.sim.step(int(round(self.tick_dt / self.sim.dt)))
+            self._out = out
+        self._steps += 1
+        p1 = np.asarray(self.sim.base_position, dtype=np.float64)
+        yaw1 = _yaw(self.sim.base_quaternion)
+        c, s = np.cos(yaw0), np.sin(yaw0)
+        d = (p1 - p0)[:2] / self.control_dt
+        v = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], _wrap(yaw1 - yaw0) / self.control_dt])
+        upright = self._upright()
+        w = self.weights
+        reward = (
+            w["track"] * np.exp(-np.sum((v[:2] - self.command[:2]) ** 2) / 0.01)
+            + w["yaw"] * np.exp(-((v[2] - self.command[2]) ** 2) / 0.04)
+            + w["upright"] * upright
+            + w["alive"]
+            - w["action"] * float(np.mean(a * a))
+        )
+        height = float(p1[2])
+        fallen = upright < np.cos(self.max_tilt) or height < self.min_height_fraction * self._z0
+        truncated = self._steps >= self.max_steps and not fallen
+        self._last_action = a
+        return self._obs(), float(reward), bool(fallen), bool(truncated), self._info(upright, v)
+
+    def _upright(self) -> float:
+        x, y, _, _ = self.sim.base_quaternion
+        return float(1.0 - 2.0 * (x * x + y * y))
+
+    def _obs(self) -> np.ndarray:
+        s = self.sim
+        sensed = np.concatenate([s.encoder_q, s.imu_accel, s.imu_gyro, s.fsr.reshape(-1)])
+        if self.randomize and self.obs_noise > 0:
+            sensed = sensed + self.np_random.normal(0.0, 1.0, sensed.shape) * self.obs_noise * self._noise_scale
+            sensed[34 - 8 :] = np.maximum(sensed[34 - 8 :], 0.0)  # FSR forces stay >= 0
+        out = self._out
+        support = np.zeros(3)
+        support[["double", "right", "left"].index(out.support)] = 1.0
+        obs = np.concatenate(
+            [sensed, self.command, [np.sin(2 * np.pi * out.phase), np.cos(2 * np.pi * out.phase)], out.command, support]
+        ).astype(np.float32)
+        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+
+    def _info(self, upright: float, v: np.ndarray) -> Dict[str, Any]:
+        return {
+            "time": self.sim.time,
+            "command": self.command.copy(),
+            "velocity": np.asarray(v, dtype=np.float64).copy(),
+            "upright": upright,
+            "chest_height": float(self.sim.base_position[2]),
+            "latency_ticks": self._latency,
+        }
+
+    # -- rendering ------------------------------------------------------------------------------------
+
+    def render(self):
+        """The (height, width, 3) uint8 image of the robot now (``render_mode="rgb_array"``), else None."""
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            from ..render import Renderer
+
+            self._renderer = Renderer(self._width, self._height)
+        return self._renderer.render(self.sim)
+
+    def close(self) -> None:
+        self._tmp.cleanup()
+
+
+def _quaternion(r: np.ndarray) -> np.ndarray:
+    """Rotation matrix -> quaternion (x, y, z, w)."""
+    w = np.sqrt(max(0.0, 1.0 + r[0, 0] + r[1, 1] + r[2, 2])) / 2
+    x = np.copysign(np.sqrt(max(0.0, 1.0 + r[0, 0] - r[1, 1] - r[2, 2])) / 2, r[2, 1] - r[1, 2])
+    y = np.copysign(np.sqrt(max(0.0, 1.0 - r[0, 0] + r[1, 1] - r[2, 2])) / 2, r[0, 2] - r[2, 0])
+    z = np.copysign(np.sqrt(max(0.0, 1.0 - r[0, 0] - r[1, 1] + r[2, 2])) / 2, r[1, 0] - r[0, 1])
+    q = np.array([x, y, z, w])
+    return q / np.linalg.norm(q)
+
+
+def _yaw(q: Sequence[float]) -> float:
+    x, y, z, w = q
+    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+
+
+def _wrap(a: float) -> float:
+    return float((a + np.pi) % (2 * np.pi) - np.pi)
