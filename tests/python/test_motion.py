@@ -183,7 +183,7 @@ def test_walker_walks_the_sim_forward():
     assert sim.servo("l_knee").p_gain == 32
     s = w.summary()
     assert s["fell_at"] is None, s
-    # Measured, seeds 1, 2, 3: 1.31, 1.18, 1.15 m in 4 s at a commanded 0.3 m/s, against a plan of 1.06 m
+    # Measured, seeds 0, 1, 2, 3: 0.98, 1.31, 1.18, 1.15 m in 4 s at a commanded 0.3 m/s, against a plan of 1.06 m
     # (the acceleration ramp); lateral drift 4-7 cm, heading error 1-2 deg, 13 footsteps. A walk that
     # stalled, went nowhere or ignored the command would miss the band.
     assert 1.0 < s["distance"] < 1.45, s

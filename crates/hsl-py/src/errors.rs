@@ -270,17 +270,7 @@ pub fn kin_err(py: Python<'_>, e: &hsl_kin::KinError, context: Option<&str>) -> 
     };
     let exc = kin_class(e);
     match e {
-        hsl_kin::KinError::Io { path, kind, .. } => {
-            use std::io::ErrorKind as E;
-            // the POSIX errno of the common kinds (ENOENT, EACCES, EISDIR), EIO for the rest
-            let errno = match kind {
-                E::NotFound => 2,
-                E::PermissionDenied => 13,
-                E::IsADirectory => 21,
-                _ => 5,
-            };
-            os_err(py, exc, errno, msg, path)
-        }
+        hsl_kin::KinError::Io { path, kind, .. } => os_err(py, exc, errno_of(*kind), msg, path),
         _ => err(py, exc, msg),
     }
 }

@@ -282,13 +282,13 @@ impl PyWalkOutput {
     /// Planned sole poses in the chest frame, (2, 4, 4): [0] right, [1] left.
     #[getter]
     fn chest_from_sole<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let v: Vec<Vec<Vec<f64>>> = self.out.chest_from_sole.iter().map(|m| iso(m)).collect();
+        let v: Vec<Vec<Vec<f64>>> = self.out.chest_from_sole.iter().map(iso).collect();
         Ok(PyArray3::from_vec3(py, &v)?)
     }
     /// Planned sole poses in the odometry frame (the ground where the walk started), (2, 4, 4): [0] right, [1] left.
     #[getter]
     fn odom_from_sole<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let v: Vec<Vec<Vec<f64>>> = self.out.odom_from_sole.iter().map(|m| iso(m)).collect();
+        let v: Vec<Vec<Vec<f64>>> = self.out.odom_from_sole.iter().map(iso).collect();
         Ok(PyArray3::from_vec3(py, &v)?)
     }
     /// Planned chest pose in the odometry frame, (4, 4).
