@@ -919,6 +919,12 @@ class Walker:
     def summary(self) -> Optional[Dict[str, Any]]:
         """The walk so far on the attached Sim (``hsl-sim walk``'s summary), None before ``step``."""
 
+def _builtin_urdf() -> str:
+    """The built-in robot's URDF text (what hsl.render draws)."""
+
+def _builtin_robot_toml() -> str:
+    """The built-in robot's robot.toml text (hsl/Walk-v0 randomizes its floor friction)."""
+
 def _sim_from_pickle(
     urdf: Optional[_Path],
     config: Optional[_Path],

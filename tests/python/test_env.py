@@ -20,6 +20,7 @@ def test_check_env_passes():
     check_env(env.unwrapped)  # with the render check
 
 
+@pytest.mark.filterwarnings("ignore:.*render_mode=.ansi.")
 def test_rgb_array_rendering():
     # Stable-Baselines3's make_vec_env passes render_mode="rgb_array"; other modes are refused by name
     env = gym.make("hsl/Stand-v0", render_mode="rgb_array", width=160, height=120)

@@ -77,6 +77,7 @@ def test_deterministic_per_seed_and_randomization_switches_off():
     assert np.all((lo <= obs[34:37]) & (obs[34:37] <= hi))
 
 
+@pytest.mark.filterwarnings("ignore:.*render_mode=.ansi.")
 def test_bad_arguments_are_refused_by_name():
     with pytest.raises(ValueError, match="render_mode"):
         gym.make("hsl/Walk-v0", render_mode="ansi")
