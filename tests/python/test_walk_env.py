@@ -106,3 +106,19 @@ def test_stable_baselines3_make_vec_env():
     frames = venv.get_images()
     assert len(frames) == 2 and frames[0].ndim == 3
     del sb3
+
+
+def test_randomized_robot_files_scale_the_masses_and_the_friction(tmp_path):
+    from hsl.envs.walk import _count_inertials, robot_files
+
+    n = _count_inertials()
+    nominal = hsl.Sim(noise=False)
+    urdf, config = robot_files(tmp_path, np.full(n, 1.1), 1.5)
+    heavy = hsl.Sim.from_urdf(urdf, config=config, noise=False)
+    assert heavy.total_mass == pytest.approx(1.1 * nominal.total_mass, rel=1e-9)
+    assert "friction = 0.9" in config.read_text()  # the built-in 0.6, x 1.5
+    # unscaled files are the built-in robot: the same standing after 0.3 s
+    same = hsl.Sim.from_urdf(*robot_files(tmp_path, np.ones(n), 1.0), noise=False)
+    nominal.step(300)
+    same.step(300)
+    np.testing.assert_allclose(same.base_position, nominal.base_position, atol=1e-9)
