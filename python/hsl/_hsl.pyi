@@ -26,6 +26,10 @@ _Path = Union[str, "PathLike[str]"]
 class HslError(Exception):
     """Base class of every error raised by hsl."""
 
+class ArgumentError(HslError, ValueError):
+    """An argument of the wrong kind, shape or value that no more specific class covers: an unknown
+    option string, a wrong array shape, conflicting options."""
+
 class KinError(HslError):
     """An error of the kinematics (hsl-kin)."""
 
@@ -164,6 +168,9 @@ class RegisterOutOfRangeError(ServoError, ValueError):
 class GoalAngleOutOfRangeError(ServoError, ValueError):
     """A goal angle [rad] outside 0..4095 ticks."""
 
+class GoalNotFiniteError(ServoError, ValueError):
+    """A goal angle that is NaN or infinite (nothing was written)."""
+
 class InvalidAngleLimitsError(ServoError, ValueError):
     """Servo angle limits the model cannot use (CW above CCW, or both 0: wheel mode)."""
 
@@ -223,6 +230,33 @@ class FixedBaseError(SimError):
 
 class StateMismatchError(SimError, ValueError):
     """State bytes of another model (URDF, configuration or options), or corrupt state bytes."""
+
+class RecordInvalidOptionError(RecordError, ValueError):
+    """A recorder option out of range (e.g. every=0)."""
+
+class RecordTopicTypeError(RecordError, ValueError):
+    """A topic written with another message type than the one it was declared with."""
+
+class RecordOpenError(RecordError, OSError):
+    """A recording to recover cannot be opened or read."""
+
+class RecordNotMcapError(RecordError, ValueError):
+    """A file to recover is not an MCAP recording."""
+
+class RecordUnsupportedError(RecordError, ValueError):
+    """A recording uses a feature this build cannot read back (compressed chunks)."""
+
+class RecordSamePathError(RecordError, ValueError):
+    """Recovering a recording onto itself."""
+
+class LimitExceededError(SimError, ValueError):
+    """An input larger than its bound: a file's size, the number of links, XML nodes or joints."""
+
+class SelfCollisionLimitError(SimError, ValueError):
+    """Self-collision asked for a robot with more bodies than it supports (31)."""
+
+class EngineFailureError(SimError, RuntimeError):
+    """The physics engine failed inside a step (caught); restore a snapshot or reset."""
 
 class UnknownRegisterError(ServoError, LookupError):
     """A control-table address the servo model does not simulate (or the inside of a multi-byte
@@ -306,7 +340,8 @@ class EngineStateMismatchError(MotionError, ValueError):
 class WalkerAttachedError(MotionError):
     """Walker.tick() while the walker steps a Sim, or Walker.step() with another Sim than its own (call reset() first)."""
 
-def _error_samples() -> List[Tuple[str, str, HslError]]:
+def _error_variants() -> List[Tuple[str, str]]: ...
+def _error_samples() -> List[Tuple[str, str, str, HslError]]:
     """One exception per core error variant, converted as the API converts them (for tests)."""
 
 # ---------------------------------------------------------------------------------------------
@@ -632,15 +667,19 @@ class Sim:
         ``force`` (3,) [N], ``torque`` (3,) about the sole origin [N m], ``cop`` (2,) [m] (NaN without
         load), ``points`` (k, 3) [m], ``point_forces`` (k, 3) [N]. ``UnknownFootError`` otherwise."""
     def step(self, n: int = 1) -> None:
-        """Advances ``n`` steps of ``dt`` (GIL released). Raises DivergedError on divergence."""
+        """Advances ``n`` steps of ``dt`` (GIL released). Raises DivergedError on divergence, ArgumentError
+        for ``n`` < 0. Ctrl-C interrupts a long call (KeyboardInterrupt; the steps done are kept)."""
     def reset(self, seed: Optional[int] = None) -> None:
         """Back to the initial state; ``seed`` None keeps the current seed."""
     def joint(self, key: _JointKey) -> Joint:
         """The joint named ``key`` or with Dynamixel ID ``key``."""
     def set_goal(self, key: _JointKey, value: float, unit: str = "rad") -> None:
-        """Sets one joint's goal position, ``unit`` "rad" [rad] or "ticks" [0..4095]."""
+        """Sets one joint's goal position, ``unit`` "rad" [rad] or "ticks" [0..4095], clamped to the servo's
+        CW/CCW angle limits (at power-on the joint's range) as the firmware clamps it. GoalNotFiniteError
+        for NaN, GoalAngleOutOfRangeError / RegisterOutOfRangeError outside the servo's 0..4095 ticks."""
     def set_goals(self, values: npt.ArrayLike, unit: str = "rad") -> None:
-        """Sets every joint's goal position from an (n,) array in ID order."""
+        """Sets every joint's goal position from an (n,) array in ID order, each as ``set_goal`` does.
+        Atomic: one bad entry raises and changes no goal."""
     def frame_pose(self, name: str) -> _F64:
         """``world_from_frame`` (4, 4) [m] of a URDF link or fixed frame (``chest``, ``r_sole``,
         ``imu``, ...) (a copy). Raises KeyError for an unknown name."""

@@ -9,7 +9,7 @@ use crate::output::LegStatus;
 /// Everything that can go wrong in hsl-motion: loading the robot and the parameter files, and a control tick
 /// given bad input. A tick never returns NaN goals: a step the leg cannot reach is clamped and reported in
 /// [`crate::MotionOutput`], or, with [`crate::IkPolicy::Error`], returned as [`MotionError::Ik`].
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error, strum::IntoStaticStr, strum::VariantNames)]
 #[non_exhaustive]
 pub enum MotionError {
     /// A file could not be read.

@@ -31,5 +31,6 @@ fn _hsl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(motion::_builtin_urdf, m)?)?;
     m.add_function(wrap_pyfunction!(motion::_builtin_robot_toml, m)?)?;
     m.add_function(wrap_pyfunction!(errors::_error_samples, m)?)?;
+    m.add_function(wrap_pyfunction!(errors::_error_variants, m)?)?;
     Ok(())
 }

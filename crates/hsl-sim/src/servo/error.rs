@@ -1,7 +1,7 @@
 //! Errors of the servo model.
 
 /// Errors of the servo model.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error, strum::IntoStaticStr, strum::VariantNames)]
 #[non_exhaustive]
 pub enum ServoError {
     /// A register write is outside the register's range.
@@ -33,6 +33,14 @@ pub enum ServoError {
         ccw: u16,
         /// What is wrong.
         reason: &'static str,
+    },
+    /// A goal angle that is NaN or infinite (nothing was written).
+    #[error("servo of joint `{joint}`: goal {q} rad is not a finite angle")]
+    NonFiniteGoal {
+        /// The joint the servo drives.
+        joint: String,
+        /// The goal given.
+        q: f64,
     },
     /// A goal angle maps outside 0..=4095 ticks.
     #[error("servo of joint `{joint}`: goal {q} rad is {ticks} ticks, outside 0..={max} ticks")]
