@@ -3,10 +3,13 @@
 Each episode the robot stands in the walking engine's walk-ready pose on a flat floor and is given a
 velocity command (``options={"command": (vx, vy, yaw_rate)}`` in ``reset``, or drawn uniformly from
 ``command_range``); the engine (:class:`hsl.motion.Walker`, ``gait``) walks, and the policy corrects it.
+The robot is placed in the ready pose (joint angles set, the chest where the engine's plan puts it over
+soles flat on the floor) and stands ``settle_seconds`` before the first observation.
 
 Action (float32, 20 values in [-1, 1]): a **residual** on the engine's goals, ``action_scale`` [rad] per
-unit, one per joint in ID order, added to every engine tick's goals (8 ms) until the next action. A zero
-action is the engine's own walk, so a policy starts from a gait that already walks.
+unit, one per joint in ID order, added to every engine tick's goals (8 ms) until the next action, the sum
+clipped into the joint limits. A zero action is the engine's own walk, so a policy starts from a gait that
+already walks.
 
 Observation (float32, 45 values): what the robot senses and what its own engine knows, not the
 simulator's state: the encoder angles [rad] (20, ID order, quantised to 4096 ticks per turn), the IMU's
@@ -18,7 +21,8 @@ support (3, one-hot: double, right, left).
 Reward per step (``control_dt``): ``w_track * exp(-|v_xy - cmd_xy|^2 / 0.01) + w_yaw * exp(-(yaw_rate -
 cmd_yaw)^2 / 0.04) + w_upright * cos(tilt) + alive - w_action * mean(action^2)``, with v_xy the chest's
 ground velocity in its heading frame and yaw_rate its turn rate over the step [m/s, rad/s] (measured
-in the simulator: the reward may use what the robot cannot sense).
+in the simulator: the reward may use what the robot cannot sense). Weights (``weights=``, by term):
+track 1, yaw 0.5, upright 0.5, alive 0.5, action 0.1.
 
 Termination: a fall (chest tilt above ``max_tilt`` [rad] or chest below ``min_height_fraction`` of its
 start). Truncation: ``max_episode_seconds``.
