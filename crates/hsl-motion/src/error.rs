@@ -9,7 +9,7 @@ use crate::output::LegStatus;
 /// Everything that can go wrong in hsl-motion: loading the robot and the parameter files, and a control tick
 /// given bad input. A tick never returns NaN goals: a step the leg cannot reach is clamped and reported in
 /// [`crate::MotionOutput`], or, with [`crate::IkPolicy::Error`], returned as [`MotionError::Ik`].
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error, strum::IntoStaticStr, strum::VariantNames)]
 #[non_exhaustive]
 pub enum MotionError {
     /// A file could not be read.
@@ -89,6 +89,16 @@ pub enum MotionError {
         source_name: String,
         /// The section looked for, e.g. `[Walking Config]`.
         section: String,
+    },
+    /// A parameter name (set or read by name, from code) that the engine's parameter set does not have.
+    #[error("{engine} walk: no parameter `{key}` (parameters: {known})")]
+    UnknownParam {
+        /// The engine (`darwin`, `zmp`).
+        engine: &'static str,
+        /// The name asked for.
+        key: String,
+        /// The parameter names, comma-separated.
+        known: String,
     },
     /// A parameter is a number but outside its valid range (a negative period, a DSP ratio of 1, ...).
     #[error("{source_name}{at}: {key} = {value} {unit}: {what}", at = line.map(|l| format!(":{l}")).unwrap_or_default())]

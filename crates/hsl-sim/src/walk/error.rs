@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 /// Everything that can go wrong setting up or running a walk in the simulator.
 #[non_exhaustive]
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, thiserror::Error, strum::IntoStaticStr, strum::VariantNames)]
 pub enum WalkError {
     /// A command file could not be read.
     #[error("cannot read {path}: {source}")]
