@@ -21,6 +21,8 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ._hsl import ArgumentError
+
 __all__ = ["Renderer", "collision_boxes"]
 
 _SKY = np.array([200, 215, 235], dtype=np.float64)
@@ -114,14 +116,14 @@ class Renderer:
     ) -> None:
         width, height = int(width), int(height)
         if width < 8 or height < 8 or width > 4096 or height > 4096:
-            raise ValueError(f"width, height: expected 8..4096 pixels, got {width} x {height}")
+            raise ArgumentError(f"width, height: expected 8..4096 pixels, got {width} x {height}")
         if not (np.isfinite(distance) and distance > 0):
-            raise ValueError(f"distance: expected a finite distance > 0 m, got {distance}")
+            raise ArgumentError(f"distance: expected a finite distance > 0 m, got {distance}")
         if not (0.05 < fov < 3.0):
-            raise ValueError(f"fov: expected 0.05..3 rad, got {fov}")
+            raise ArgumentError(f"fov: expected 0.05..3 rad, got {fov}")
         d = np.asarray(direction, dtype=np.float64)
         if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d[:2]) < 1e-6:
-            raise ValueError(f"direction: expected 3 finite numbers not straight up or down, got {direction}")
+            raise ArgumentError(f"direction: expected 3 finite numbers not straight up or down, got {direction}")
         self.width, self.height = width, height
         self.track = bool(track)
         self.target = np.asarray(target, dtype=np.float64)

@@ -1125,47 +1125,39 @@ impl Sim {
     /// joints are ignored). Atomic: a slice of the wrong length ([`SimError::WrongLength`]) or
     /// one goal the servo refuses (NaN, beyond its tick range) changes no goal at all.
     pub fn set_goals_rad(&mut self, q: &[f64]) -> Result<(), SimError> {
-        let n = self.model.num_joints();
-        if q.len() != n {
-            return Err(SimError::WrongLength {
-                what: "goal positions [rad]",
-                expected: n,
-                found: q.len(),
-            });
-        }
-        // Each goal is written to a copy of its servo first; the copies replace the servos only
-        // once every one has taken its goal.
-        let mut staged = Vec::with_capacity(n);
-        for (i, &qi) in q.iter().enumerate() {
-            if let Some(s) = self.servo(i) {
-                let mut s = s.clone();
-                s.set_goal_rad(qi)?;
-                staged.push((i, s));
-            }
-        }
-        for (i, s) in staged {
-            self.servos.servos[i] = Some(s);
-        }
-        Ok(())
+        self.set_goals_with("goal positions [rad]", q, |s, &qi| s.set_goal_rad(qi))
     }
 
     /// Sets the goal of every servo-driven joint in ticks (0..=4095), model order (the entries of
     /// passive joints are ignored). Atomic like [`Sim::set_goals_rad`]: a slice of the wrong length
     /// or one goal out of range changes no goal at all.
     pub fn set_goals_ticks(&mut self, ticks: &[i64]) -> Result<(), SimError> {
+        self.set_goals_with("goal positions [ticks]", ticks, |s, &t| {
+            s.registers_mut().set_goal_position(t)
+        })
+    }
+
+    /// One goal per joint written by `write`, all or none: each is written to a copy of its servo
+    /// first, and the copies replace the servos only once every one has taken its goal.
+    fn set_goals_with<T>(
+        &mut self,
+        what: &'static str,
+        goals: &[T],
+        write: impl Fn(&mut Servo, &T) -> Result<(), crate::ServoError>,
+    ) -> Result<(), SimError> {
         let n = self.model.num_joints();
-        if ticks.len() != n {
+        if goals.len() != n {
             return Err(SimError::WrongLength {
-                what: "goal positions [ticks]",
+                what,
                 expected: n,
-                found: ticks.len(),
+                found: goals.len(),
             });
         }
         let mut staged = Vec::with_capacity(n);
-        for (i, &t) in ticks.iter().enumerate() {
+        for (i, g) in goals.iter().enumerate() {
             if let Some(s) = self.servo(i) {
                 let mut s = s.clone();
-                s.registers_mut().set_goal_position(t)?;
+                write(&mut s, g)?;
                 staged.push((i, s));
             }
         }

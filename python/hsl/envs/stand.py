@@ -37,11 +37,12 @@ import gymnasium as gym
 from gymnasium import spaces
 
 from .._hsl import Sim
+from ._render import RgbArrayRendering
 
 __all__ = ["StandEnv"]
 
 
-class StandEnv(gym.Env):
+class StandEnv(RgbArrayRendering, gym.Env):
     """Standing balance of the MRL-HSL humanoid (see the module docstring for the spaces)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
@@ -60,14 +61,12 @@ class StandEnv(gym.Env):
         width: int = 320,
         height: int = 240,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode: expected None or one of {self.metadata['render_modes']}, got {render_mode!r} "
-                "(for a 3D replay, record an MCAP with Sim.record and open it with python -m hsl.view)"
-            )
-        self.render_mode = render_mode
-        self._renderer = None
-        self._size = (int(width), int(height))
+        self._init_render(
+            render_mode,
+            width,
+            height,
+            " (for a 3D replay, record an MCAP with Sim.record and open it with python -m hsl.view)",
+        )
         self.sim = Sim()
         self.n = self.sim.num_joints
         self.substeps = max(1, int(round(control_dt / self.sim.dt)))
@@ -125,13 +124,3 @@ class StandEnv(gym.Env):
         truncated = self._steps >= self.max_steps
         info = {"time": self.sim.time, "upright": upright, "chest_height": height}
         return self._obs(), float(reward), bool(fallen), bool(truncated and not fallen), info
-
-    def render(self):
-        """The (height, width, 3) uint8 image of the robot now (``render_mode="rgb_array"``), else None."""
-        if self.render_mode != "rgb_array":
-            return None
-        if self._renderer is None:
-            from ..render import Renderer
-
-            self._renderer = Renderer(*self._size)
-        return self._renderer.render(self.sim)

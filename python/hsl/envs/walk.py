@@ -50,7 +50,8 @@ import numpy as np
 import gymnasium as gym
 from gymnasium import spaces
 
-from .._hsl import Sim, Walker, _builtin_robot_toml, _builtin_urdf
+from .._hsl import ArgumentError, Sim, Walker, _builtin_robot_toml, _builtin_urdf
+from ._render import RgbArrayRendering
 
 __all__ = ["WalkEnv", "robot_files"]
 
@@ -94,7 +95,7 @@ def _count_inertials() -> int:
     return len(re.findall(r"<inertial>", _builtin_urdf()))
 
 
-class WalkEnv(gym.Env):
+class WalkEnv(RgbArrayRendering, gym.Env):
     """Velocity-command following on the walking engine (see the module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
@@ -120,9 +121,7 @@ class WalkEnv(gym.Env):
         width: int = 320,
         height: int = 240,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode: expected None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        self.render_mode = render_mode
+        self._init_render(render_mode, width, height)
         self.walker = Walker(gait)
         self.tick_dt = self.walker.control_period
         self.ticks = max(1, int(round(control_dt / self.tick_dt)))
@@ -131,12 +130,12 @@ class WalkEnv(gym.Env):
         self.max_steps = int(round(max_episode_seconds / self.control_dt))
         cr = np.asarray(command_range, dtype=np.float64)
         if cr.shape != (3, 2) or not np.all(np.isfinite(cr)) or np.any(cr[:, 0] > cr[:, 1]):
-            raise ValueError(f"command_range: expected 3 finite (low, high) pairs, got {command_range}")
+            raise ArgumentError(f"command_range: expected 3 finite (low, high) pairs, got {command_range}")
         for name, v in (("mass", mass), ("friction", friction), ("obs_noise", obs_noise)):
             if not (np.isfinite(v) and 0 <= v < 1):
-                raise ValueError(f"{name}: expected a fraction in [0, 1), got {v}")
+                raise ArgumentError(f"{name}: expected a fraction in [0, 1), got {v}")
         if not (0 <= int(gain) <= 30) or not (0 <= int(latency) <= 10):
-            raise ValueError(f"gain, latency: expected 0..30 units and 0..10 ticks, got {gain}, {latency}")
+            raise ArgumentError(f"gain, latency: expected 0..30 units and 0..10 ticks, got {gain}, {latency}")
         self.command_range = cr
         self.action_scale = float(action_scale)
         self.randomize = bool(randomize)
@@ -149,7 +148,7 @@ class WalkEnv(gym.Env):
         if weights:
             unknown = set(weights) - set(self.weights)
             if unknown:
-                raise ValueError(f"weights: unknown terms {sorted(unknown)} (known: {sorted(self.weights)})")
+                raise ArgumentError(f"weights: unknown terms {sorted(unknown)} (known: {sorted(self.weights)})")
             self.weights.update({k: float(v) for k, v in weights.items()})
         self._tmp = tempfile.TemporaryDirectory(prefix="hsl-walk-")
         self._n_inertials = _count_inertials()
@@ -163,8 +162,6 @@ class WalkEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.n,), dtype=np.float32)
         # observation group scales for the added noise: angles [rad], accel [m/s^2], gyro [rad/s], FSR [N]
         self._noise_scale = np.concatenate([np.full(20, 1.0), np.full(3, 10.0), np.full(3, 1.0), np.full(8, 10.0)])
-        self._renderer = None
-        self._width, self._height = int(width), int(height)
         self.command = np.zeros(3)
         self._steps = 0
         self._latency = 0
@@ -190,7 +187,7 @@ class WalkEnv(gym.Env):
         if options and "command" in options:
             c = np.asarray(options["command"], dtype=np.float64)
             if c.shape != (3,) or not np.all(np.isfinite(c)):
-                raise ValueError(f"options['command']: expected (vx, vy, yaw_rate), got {options['command']}")
+                raise ArgumentError(f"options['command']: expected (vx, vy, yaw_rate), got {options['command']}")
             self.command = c
         else:
             self.command = rng.uniform(self.command_range[:, 0], self.command_range[:, 1])
@@ -227,7 +224,7 @@ class WalkEnv(gym.Env):
     def step(self, action: Any):
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
         if a.shape != (self.n,):
-            raise ValueError(f"action: expected {self.n} values, got {a.shape}")
+            raise ArgumentError(f"action: expected {self.n} values, got {a.shape}")
         p0 = np.asarray(self.sim.base_position, dtype=np.float64).copy()
         yaw0 = _yaw(self.sim.base_quaternion)
         lo, hi = self.sim.joint_limits.T
@@ -288,16 +285,6 @@ class WalkEnv(gym.Env):
         }
 
     # -- rendering ------------------------------------------------------------------------------------
-
-    def render(self):
-        """The (height, width, 3) uint8 image of the robot now (``render_mode="rgb_array"``), else None."""
-        if self.render_mode != "rgb_array":
-            return None
-        if self._renderer is None:
-            from ..render import Renderer
-
-            self._renderer = Renderer(self._width, self._height)
-        return self._renderer.render(self.sim)
 
     def close(self) -> None:
         self._tmp.cleanup()
