@@ -37,12 +37,12 @@ import gymnasium as gym
 from gymnasium import spaces
 
 from .._hsl import Sim
-from ._render import RgbArrayRendering
+from ._base import HslEnvMixin
 
 __all__ = ["StandEnv"]
 
 
-class StandEnv(RgbArrayRendering, gym.Env):
+class StandEnv(HslEnvMixin, gym.Env):
     """Standing balance of the MRL-HSL humanoid (see the module docstring for the spaces)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
@@ -96,11 +96,6 @@ class StandEnv(RgbArrayRendering, gym.Env):
         obs = np.concatenate([s.q, s.qd, s.imu_accel, s.imu_gyro, s.fsr.reshape(-1)]).astype(np.float32)
         return np.clip(obs, self.observation_space.low, self.observation_space.high)
 
-    def _upright(self) -> float:
-        # z component of the chest's z axis in the world: cos(tilt). Quaternion order (x, y, z, w).
-        x, y, _, _ = self.sim.base_quaternion
-        return float(1.0 - 2.0 * (x * x + y * y))
-
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         super().reset(seed=seed)
         self.sim.reset(seed=int(self.np_random.integers(0, 2**63 - 1)))
@@ -120,7 +115,7 @@ class StandEnv(RgbArrayRendering, gym.Env):
         tau = np.asarray(self.sim.effort) / self.tau_max
         reward = upright - self.effort_weight * float(np.mean(tau * tau))
         height = float(self.sim.base_position[2])
-        fallen = upright < np.cos(self.max_tilt) or height < self.min_height_fraction * self._z0
+        fallen = self._fallen(upright, height)
         truncated = self._steps >= self.max_steps
         info = {"time": self.sim.time, "upright": upright, "chest_height": height}
         return self._obs(), float(reward), bool(fallen), bool(truncated and not fallen), info

@@ -51,7 +51,7 @@ import gymnasium as gym
 from gymnasium import spaces
 
 from .._hsl import ArgumentError, Sim, Walker, _builtin_robot_toml, _builtin_urdf
-from ._render import RgbArrayRendering
+from ._base import HslEnvMixin
 
 __all__ = ["WalkEnv", "robot_files"]
 
@@ -95,7 +95,7 @@ def _count_inertials() -> int:
     return len(re.findall(r"<inertial>", _builtin_urdf()))
 
 
-class WalkEnv(RgbArrayRendering, gym.Env):
+class WalkEnv(HslEnvMixin, gym.Env):
     """Velocity-command following on the walking engine (see the module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
@@ -251,14 +251,10 @@ class WalkEnv(RgbArrayRendering, gym.Env):
             - w["action"] * float(np.mean(a * a))
         )
         height = float(p1[2])
-        fallen = upright < np.cos(self.max_tilt) or height < self.min_height_fraction * self._z0
+        fallen = self._fallen(upright, height)
         truncated = self._steps >= self.max_steps and not fallen
         self._last_action = a
         return self._obs(), float(reward), bool(fallen), bool(truncated), self._info(upright, v)
-
-    def _upright(self) -> float:
-        x, y, _, _ = self.sim.base_quaternion
-        return float(1.0 - 2.0 * (x * x + y * y))
 
     def _obs(self) -> np.ndarray:
         s = self.sim

@@ -1,18 +1,33 @@
-"""What both environments share for ``render_mode="rgb_array"``: checking the mode and drawing the sim."""
+"""What both environments share: ``render_mode="rgb_array"`` (checking the mode, drawing the sim) and the fall test."""
 
 from __future__ import annotations
 
 from typing import Any, Optional
 
+import numpy as np
+
 from .._hsl import ArgumentError
 
 
-class RgbArrayRendering:
+class HslEnvMixin:
     """Mixin of an env with a ``sim`` and ``metadata["render_modes"]``: call :meth:`_init_render` first in
-    ``__init__``; ``render()`` then returns the (height, width, 3) uint8 image of :mod:`hsl.render`."""
+    ``__init__``; ``render()`` then returns the (height, width, 3) uint8 image of :mod:`hsl.render`. The
+    fall test needs ``max_tilt`` [rad], ``min_height_fraction`` and the start height ``_z0`` [m]."""
 
     metadata: dict
     sim: Any
+    max_tilt: float
+    min_height_fraction: float
+    _z0: float
+
+    def _upright(self) -> float:
+        """cos(tilt): the z component of the chest's z axis in the world. Quaternion order (x, y, z, w)."""
+        x, y, _, _ = self.sim.base_quaternion
+        return float(1.0 - 2.0 * (x * x + y * y))
+
+    def _fallen(self, upright: float, height: float) -> bool:
+        """A fall: the chest tilted beyond ``max_tilt`` or below ``min_height_fraction`` of its start height."""
+        return bool(upright < np.cos(self.max_tilt) or height < self.min_height_fraction * self._z0)
 
     def _init_render(self, render_mode: Optional[str], width: int, height: int, hint: str = "") -> None:
         modes = self.metadata["render_modes"]
