@@ -366,13 +366,29 @@ fn sigint_sigterm_and_sighup_finish_the_recording() {
 #[test]
 fn sigkill_leaves_a_file_that_recover_completes() {
     let path = tmp("killed.mcap");
-    // Past the first chunks (1 s of simulated time is ~150 kB).
+    // Past the first chunks (1 s of simulated time is ~150 kB), and until a streaming reader reads more than
+    // 1000 messages of the live file (a byte count alone raced with the chunk writes on a loaded machine).
     let child = start_long_run(&path, 400 * 1024);
+    let start = Instant::now();
+    let before = loop {
+        let n = stream_count(&path);
+        if n > 1000 {
+            break n;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "only {n} messages readable after 300 s"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
     signal(&child, "KILL");
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), None, "killed by a signal");
     let n = stream_count(&path);
-    assert!(n > 1000, "{n} messages readable after kill -9");
+    assert!(
+        n >= before,
+        "{n} messages readable after kill -9, {before} before it"
+    );
     let recovered = tmp("killed.recovered.mcap");
     let stdout = run_ok(Command::new(BIN).arg("recover").arg(&path));
     println!("{stdout}");
