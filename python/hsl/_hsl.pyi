@@ -262,6 +262,24 @@ class MissingSensorError(SimError, LookupError):
     """A sensor reading of a robot that has no such sensor (the IMU of a URDF whose configuration defines
     none); ``Sim.has_imu`` tells beforehand."""
 
+class BusError(SimError):
+    """The virtual Dynamixel bus (``hsl.Bus``) could not be set up or served."""
+
+class BusUnknownServoModelError(BusError, ValueError):
+    """A joint whose servo model has no Dynamixel control table (only MX-28, MX-64 and MX-106 do)."""
+
+class BusDeviceError(BusError, ValueError):
+    """A device that cannot be put on the bus (an ID outside the protocol's range, two devices with one ID)."""
+
+class BusBadOptionError(BusError, ValueError):
+    """A bus option out of its range or a bad combination of options."""
+
+class BusIOError(BusError, OSError):
+    """A transport's system call failed (binding the TCP port, opening or reading the pseudo-terminal)."""
+
+class BusPathInUseError(BusError, FileExistsError):
+    """The pseudo-terminal's link path exists and is not a stale link of hsl's."""
+
 class UnknownRegisterError(ServoError, LookupError):
     """A control-table address the servo model does not simulate (or the inside of a multi-byte
     register), or the servo of a passive joint."""
@@ -538,6 +556,51 @@ class Servo:
         """Writes ``value`` to the register at ``address`` (``write(28, 128)``: P gain 128).
         ``RegisterOutOfRangeError``, ``ReadOnlyRegisterError`` or ``UnknownRegisterError`` otherwise
         (nothing changes)."""
+
+class Bus:
+    """``sim`` behind the virtual Dynamixel bus, served over a pseudo-terminal (``transport="pty"``: open
+    ``path`` as the serial port; ``link`` an optional stable symlink) or TCP (``host``:``port``, 0 a free port).
+    Protocol 1 (the Darwin-OP framework's: the 20 servos, the CM730 at ID 200, the FSR boards 111/112) or 2
+    (the servos). Lockstep by default: ``steps_per_cycle`` steps per bus cycle, a cycle being a SYNC_WRITE
+    (``cycle="sync_write"``) or ``cycle`` instruction packets; ``realtime=True`` steps on the wall clock. The
+    servos power on limp (torque off), as the firmware does. A context manager: leaving it closes the
+    transport. A recording attached to the Sim gets the traffic on ``/bus/packets``."""
+
+    def __init__(
+        self,
+        sim: Sim,
+        transport: str = "pty",
+        host: str = "127.0.0.1",
+        port: int = 0,
+        link: Optional[_Path] = None,
+        protocol: int = 1,
+        realtime: bool = False,
+        steps_per_cycle: int = 8,
+        cycle: Union[str, int, None] = None,
+    ) -> None: ...
+    def serve(self, seconds: Optional[float] = None, sim_seconds: Optional[float] = None) -> Dict[str, Any]:
+        """Serves until ``stop()`` (another thread), ``seconds`` of wall time or ``sim_seconds`` of simulated
+        time, GIL released; Ctrl-C stops it (KeyboardInterrupt). Returns the counts served (``sim_time``,
+        ``steps``, ``instructions``, ``replies``, ``bytes_in``, ``bytes_out``, ``clients``, ``wall``,
+        ``missed_deadlines``, ``max_lag``, ``max_reply_latency``, ``stopped``)."""
+    def stop(self) -> None:
+        """Asks a running ``serve()`` to return."""
+    def close(self) -> None:
+        """Closes the transport (the link is removed); the Sim keeps its state."""
+    def __enter__(self) -> "Bus": ...
+    def __exit__(self, *args: object) -> bool: ...
+    @property
+    def address(self) -> str:
+        """Where the bus listens: ``TCP 127.0.0.1:5000`` or the pseudo-terminal's path (and link)."""
+    @property
+    def port(self) -> Optional[int]:
+        """The TCP port (None for a pseudo-terminal)."""
+    @property
+    def path(self) -> Optional[str]:
+        """The pseudo-terminal's slave path (None for TCP)."""
+    @property
+    def sim(self) -> Sim:
+        """The Sim behind the bus."""
 
 class Recorder:
     """An MCAP recording in progress (ROS 2 profile, CDR): every later ``step`` is written to it.

@@ -107,9 +107,16 @@ EXPECTED = {
     ("walk", "Motion"): "BadTimeStepError",
     ("walk", "Servo"): "RegisterOutOfRangeError",
     ("walk", "Sim"): "UnknownJointError",
+    ("bus", "UnknownServoModel"): "BusUnknownServoModelError",
+    ("bus", "Device"): "BusDeviceError",
+    ("bus", "BadOption"): "BusBadOptionError",
+    ("bus", "Io"): "BusIOError",
+    ("bus", "PathInUse"): "BusPathInUseError",
+    ("bus", "Sim"): "UnknownJointError",
+    ("bus", "Record"): "RecordFinishedError",
 }
 # Carried errors (a class shared with the variant it carries), exempt from "distinct variants, distinct classes".
-CARRIED = {("motion", "Kin"), ("walk", "Motion"), ("walk", "Servo"), ("walk", "Sim")}
+CARRIED = {("motion", "Kin"), ("walk", "Motion"), ("walk", "Servo"), ("walk", "Sim"), ("bus", "Sim"), ("bus", "Record")}
 # A kinematics error inside a simulator error (an IK failure in a scenario) raises the kinematics class.
 EXPECTED.update({("sim", "Kinematics." + v): cls for (crate, v), cls in list(EXPECTED.items()) if crate == "kin"})
 
@@ -143,7 +150,7 @@ def test_every_variant_maps_to_its_own_class():
         assert cls is getattr(hsl, cls.__name__), "every class is public in hsl"
         assert issubclass(cls, hsl.HslError)
         bases = (hsl.HslError, hsl.KinError, hsl.SimError, hsl.ConfigError, hsl.ServoError, hsl.SensorRawError,
-                 hsl.RecordError, hsl.MotionError, hsl.WalkError)
+                 hsl.RecordError, hsl.MotionError, hsl.WalkError, hsl.BusError)
         assert cls not in bases, f"{key} fell through to a base class"
         if key in CARRIED:
             continue
@@ -151,7 +158,8 @@ def test_every_variant_maps_to_its_own_class():
         if key[0] == "kin" or group_name == "Kinematics":
             crate_base = hsl.KinError
         else:
-            crate_base = {"sim": hsl.SimError, "motion": hsl.MotionError, "walk": hsl.WalkError}[key[0]]
+            crate_base = {"sim": hsl.SimError, "motion": hsl.MotionError, "walk": hsl.WalkError,
+                          "bus": hsl.BusError}[key[0]]
         assert issubclass(cls, crate_base)
         group = {"Config": hsl.ConfigError, "Servo": hsl.ServoError, "SensorRaw": hsl.SensorRawError,
                  "Record": hsl.RecordError}.get(group_name)

@@ -161,6 +161,12 @@ exceptions! {
     NoCommands = "NoCommandsError": Walk, Value, "A walk command file without a command.";
     WalkMissingJoint = "WalkMissingJointError": Walk, Lookup, "The robot lacks a joint the walking engine drives (it needs the MRL-HSL's 20 joints).";
     ControlPeriod = "ControlPeriodError": Walk, Value, "The engine's control period is not a whole number of the simulation's steps.";
+    Bus = "BusError": Sim, None, "The virtual Dynamixel bus (hsl.Bus) could not be set up or served.";
+    BusUnknownServoModel = "BusUnknownServoModelError": Bus, Value, "A joint whose servo model has no Dynamixel control table (only MX-28, MX-64 and MX-106 do).";
+    BusDevice = "BusDeviceError": Bus, Value, "A device that cannot be put on the bus (an ID outside the protocol's range, two devices with one ID).";
+    BusBadOption = "BusBadOptionError": Bus, Value, "A bus option out of its range or a bad combination of options.";
+    BusIo = "BusIOError": Bus, OsError, "A transport's system call failed (binding the TCP port, opening or reading the pseudo-terminal).";
+    BusPathInUse = "BusPathInUseError": Bus, FileExists, "The pseudo-terminal's link path exists and is not a stale link of hsl's.";
     Motion = "MotionError": Hsl, None, "An error of the walking engines (hsl-motion).";
     MotionIo = "MotionIOError": Motion, OsError, "A walking parameter file could not be read.";
     MotionFileNotFound = "MotionFileNotFoundError": MotionIo, FileNotFound, "A walking parameter file does not exist.";
@@ -563,6 +569,93 @@ fn errno_of(kind: std::io::ErrorKind) -> i32 {
         E::IsADirectory => 21,
         _ => 5,
     }
+}
+
+/// The class of a virtual bus error; the simulation and recording errors it carries raise their own classes.
+pub fn bus_class(e: &hsl_sim::bus::BusError) -> Exc {
+    use hsl_sim::bus::BusError as B;
+    match e {
+        B::UnknownServoModel { .. } => Exc::BusUnknownServoModel,
+        B::Device { .. } => Exc::BusDevice,
+        B::BadOption { .. } => Exc::BusBadOption,
+        B::Io { .. } => Exc::BusIo,
+        B::PathInUse { .. } => Exc::BusPathInUse,
+        B::Sim(s) => sim_class(s),
+        B::Record(r) => record_class(r),
+        _ => Exc::Bus,
+    }
+}
+
+/// A virtual bus error as a Python exception (`errno` set for an I/O error).
+pub fn bus_err(py: Python<'_>, e: &hsl_sim::bus::BusError) -> PyErr {
+    use hsl_sim::bus::BusError as B;
+    match e {
+        B::Io { source, .. } => PyErr::from_type(
+            class(py, Exc::BusIo),
+            (
+                source.raw_os_error().unwrap_or(errno_of(source.kind())),
+                e.to_string(),
+            ),
+        ),
+        B::Sim(s) => sim_err(py, s),
+        _ => err(py, bus_class(e), e.to_string()),
+    }
+}
+
+/// One instance of every `BusError` variant (the carried Sim and Record errors once each).
+pub fn bus_samples() -> Vec<(&'static str, hsl_sim::bus::BusError)> {
+    use hsl_sim::bus::BusError as B;
+    vec![
+        (
+            "UnknownServoModel",
+            B::UnknownServoModel {
+                joint: "l_knee".into(),
+                id: 14,
+                model: "XM430".into(),
+            },
+        ),
+        (
+            "Device",
+            B::Device {
+                what: "joint l_knee (ID 254)".into(),
+                source: hsl_dxl::DxlError::UnknownRegister {
+                    model: "MX-106",
+                    name: "x".into(),
+                },
+            },
+        ),
+        (
+            "BadOption",
+            B::BadOption {
+                option: "cycle",
+                reason: "0 transactions".into(),
+            },
+        ),
+        (
+            "Io",
+            B::Io {
+                what: "bind TCP 127.0.0.1:1".into(),
+                source: std::io::ErrorKind::PermissionDenied.into(),
+            },
+        ),
+        (
+            "PathInUse",
+            B::PathInUse {
+                path: "/tmp/hsl-ttyUSB0".into(),
+                reason: "a regular file".into(),
+            },
+        ),
+        (
+            "Sim",
+            B::Sim(hsl_sim::SimError::UnknownJoint("tail".into())),
+        ),
+        (
+            "Record",
+            B::Record(hsl_sim::RecordError::Finished {
+                path: "run.mcap".into(),
+            }),
+        ),
+    ]
 }
 
 /// A walking-engine error as a Python exception.
@@ -1355,6 +1448,15 @@ pub fn _error_samples(py: Python<'_>) -> Vec<(&'static str, &'static str, String
             walk_err(py, &e).into_value(py).into_any(),
         ));
     }
+    for (name, e) in bus_samples() {
+        let variant = <&'static str>::from(&e).to_string();
+        out.push((
+            "bus",
+            name,
+            variant,
+            bus_err(py, &e).into_value(py).into_any(),
+        ));
+    }
     out
 }
 
@@ -1394,6 +1496,11 @@ pub fn _error_variants() -> Vec<(&'static str, String)> {
         hsl_sim::walk::WalkError::VARIANTS
             .iter()
             .map(|v| ("walk", v.to_string())),
+    );
+    out.extend(
+        hsl_sim::bus::BusError::VARIANTS
+            .iter()
+            .map(|v| ("bus", v.to_string())),
     );
     out
 }

@@ -7,6 +7,7 @@
 
 use pyo3::prelude::*;
 
+mod bus;
 mod errors;
 mod kin;
 mod motion;
@@ -21,6 +22,7 @@ fn _hsl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<kin::PyKinematics>()?;
     m.add_class::<sim::PySim>()?;
+    m.add_class::<bus::PyBus>()?;
     m.add_class::<sim::PyJoint>()?;
     m.add_class::<servo::PyServo>()?;
     m.add_function(wrap_pyfunction!(sim::_sim_from_pickle, m)?)?;

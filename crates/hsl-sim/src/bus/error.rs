@@ -8,7 +8,7 @@ use crate::SimError;
 ///
 /// Faults of the wire protocol (a bad checksum, a write out of range, a malformed packet) are not errors: the
 /// device answers them with the status error its firmware would send, as on the robot.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, thiserror::Error, strum::IntoStaticStr, strum::VariantNames)]
 #[non_exhaustive]
 pub enum BusError {
     /// A configured joint whose servo model has no control table (only MX-28, MX-64 and MX-106 do).

@@ -1,0 +1,129 @@
+"""hsl.Bus: a Sim served on the virtual Dynamixel bus from Python, driven by the official ROBOTIS dynamixel-sdk
+(PyPI, unmodified) over the pseudo-terminal, in lockstep: the Darwin-OP framework's pattern of a SYNC_WRITE of
+goals per 8 ms cycle."""
+
+import threading
+
+import numpy as np
+import pytest
+
+import hsl
+
+sdk = pytest.importorskip("dynamixel_sdk")
+
+
+class SlackPortHandler(sdk.PortHandler):
+    """The SDK's serial port with a longer status timeout (a lockstep server steps the simulation before it
+    answers, on a loaded CI machine); the SDK's code is unchanged."""
+
+    def setPacketTimeout(self, packet_length):
+        self.packet_start_time = self.getCurrentTime()
+        self.packet_timeout = (self.tx_time_per_byte * packet_length) + 500.0
+
+
+def test_the_sdk_drives_the_sim_through_hsl_bus_in_lockstep():
+    sim = hsl.Sim(noise=False, fixed_base=True)
+    with hsl.Bus(sim, transport="pty", protocol=1) as bus:
+        assert bus.path and bus.path.startswith("/dev/pts/") and bus.port is None
+        reports = []
+        t0 = sim.time  # while serve() runs the Sim is the bus's (a read from here would raise)
+        server = threading.Thread(target=lambda: reports.append(bus.serve(seconds=120)))
+        server.start()
+        try:
+            port = SlackPortHandler(bus.path)
+            assert port.openPort() and port.setBaudRate(1_000_000)
+            ph = sdk.PacketHandler(1.0)
+            # Every servo, the CM730 and the two FSR boards answer a ping.
+            for dxl_id in list(range(1, 21)) + [200, 111, 112]:
+                _, res, err = ph.ping(port, dxl_id)
+                assert res == sdk.COMM_SUCCESS and err == 0, (dxl_id, ph.getTxRxResult(res))
+            # Torque on (the servos power on limp), then 125 cycles of 8 ms: SYNC_WRITE of 20 goals, the
+            # left knee 200 ticks above the centre.
+            for dxl_id in range(1, 21):
+                res, err = ph.write1ByteTxRx(port, dxl_id, 24, 1)
+                assert res == sdk.COMM_SUCCESS, ph.getTxRxResult(res)
+            for _ in range(125):
+                sync = sdk.GroupSyncWrite(port, ph, 30, 2)
+                for dxl_id in range(1, 21):
+                    goal = 2048 + (200 if dxl_id == 14 else 0)
+                    assert sync.addParam(dxl_id, [goal & 0xFF, goal >> 8])
+                assert sync.txPacket() == sdk.COMM_SUCCESS
+            ticks, res, _ = ph.read2ByteTxRx(port, 14, 36)
+            assert res == sdk.COMM_SUCCESS
+            port.closePort()
+        finally:
+            bus.stop()
+            server.join(timeout=60)
+        assert not server.is_alive()
+        report = reports[0]
+    # Lockstep: 8 steps of 1 ms per SYNC_WRITE, nothing else.
+    assert report["steps"] == 125 * 8 and report["stopped"]
+    assert sim.time - t0 == pytest.approx(1.0, abs=1e-9)
+    assert report["instructions"] >= 23 + 20 + 125 + 1
+    # The knee went there, short by the sag of a P 32 servo holding the shank (the bus powers on at the
+    # firmware's P 32; ~50 ticks here); the encoder read over the bus is the Sim's.
+    assert 2048 + 100 < ticks <= 2248 + 5, ticks
+    assert ticks == sim.joint("l_knee").ticks or abs(ticks - sim.joint("l_knee").ticks) <= 1
+    # Closed: serving again is an error; the Sim goes on by itself.
+    with pytest.raises(hsl.ArgumentError, match="closed"):
+        bus.serve(seconds=0.1)
+    sim.step(1)
+
+
+def test_bus_arguments_are_checked(tmp_path):
+    sim = hsl.Sim()
+    for kwargs, match in [
+        ({"protocol": 3}, "protocol"),
+        ({"transport": "usb"}, "transport"),
+        ({"transport": "tcp", "host": "localhost:1"}, "host"),
+        ({"cycle": "every packet"}, "cycle"),
+        ({"cycle": 0}, "cycle"),
+        ({"steps_per_cycle": 0}, "steps_per_cycle"),
+        ({"transport": "tcp", "link": str(tmp_path / "l")}, "link"),
+    ]:
+        with pytest.raises(hsl.ArgumentError, match=match):
+            hsl.Bus(sim, **kwargs)
+    busy = tmp_path / "busy"
+    busy.write_text("not a link")
+    with pytest.raises(hsl.BusPathInUseError):
+        hsl.Bus(sim, link=str(busy))
+    assert busy.read_text() == "not a link"  # left untouched
+    # TCP on a free port; serving with no client for 0.2 s of wall time returns, no step taken (lockstep).
+    with hsl.Bus(sim, transport="tcp", port=0) as bus:
+        assert bus.port and bus.port > 0 and bus.path is None and f":{bus.port}" in bus.address
+        r = bus.serve(seconds=0.2)
+        assert r["steps"] == 0 and r["clients"] == 0 and r["stopped"]
+        with pytest.raises(hsl.ArgumentError, match="seconds"):
+            bus.serve(seconds=-1)
+
+
+def test_a_tcp_client_is_served_and_the_traffic_recorded(tmp_path):
+    import socket
+
+    from mcap.reader import make_reader
+
+    sim = hsl.Sim(noise=False)
+    path = tmp_path / "bus.mcap"
+    with sim.record(path):
+        with hsl.Bus(sim, transport="tcp", port=0, cycle=1, steps_per_cycle=4) as bus:
+            reports = []
+            server = threading.Thread(target=lambda: reports.append(bus.serve(seconds=60)))
+            server.start()
+            try:
+                with socket.create_connection(("127.0.0.1", bus.port), timeout=10) as c:
+                    ping = bytes([0xFF, 0xFF, 0x01, 0x02, 0x01])
+                    c.sendall(ping + bytes([(~sum(ping[2:])) & 0xFF]))
+                    status = b""
+                    while len(status) < 6:
+                        status += c.recv(64)
+            finally:
+                bus.stop()
+                server.join(timeout=60)
+    # PING of ID 1: the 6-byte status, error 0, checksum right.
+    assert status[:5] == bytes([0xFF, 0xFF, 0x01, 0x02, 0x00]), status.hex()
+    assert status[5] == (~sum(status[2:5])) & 0xFF
+    # Lockstep per instruction (cycle=1): one packet, 4 steps.
+    assert reports[0]["clients"] == 1 and reports[0]["instructions"] == 1 and reports[0]["steps"] == 4
+    with open(path, "rb") as f:
+        packets = [m for _, ch, m in make_reader(f).iter_messages() if ch.topic == "/bus/packets"]
+    assert len(packets) == 2, len(packets)  # the ping and its status, in wire order
