@@ -564,7 +564,9 @@ class Bus:
     (the servos). Lockstep by default: ``steps_per_cycle`` steps per bus cycle, a cycle being a SYNC_WRITE
     (``cycle="sync_write"``) or ``cycle`` instruction packets; ``realtime=True`` steps on the wall clock. The
     servos power on limp (torque off), as the firmware does. A context manager: leaving it closes the
-    transport. A recording attached to the Sim gets the traffic on ``/bus/packets``."""
+    transport. A recording attached to the Sim gets the traffic on ``/bus/packets``. Faults, seeded by
+    ``fault_seed``: ``drop_status`` / ``corrupt_status`` probabilities per status packet; ``mute`` /
+    ``overload``: {servo ID: when}, simulated seconds or ``"cN"`` (after N lockstep cycles)."""
 
     def __init__(
         self,
@@ -577,12 +579,18 @@ class Bus:
         realtime: bool = False,
         steps_per_cycle: int = 8,
         cycle: Union[str, int, None] = None,
+        drop_status: float = 0.0,
+        corrupt_status: float = 0.0,
+        mute: Optional[Dict[int, Union[float, str]]] = None,
+        overload: Optional[Dict[int, Union[float, str]]] = None,
+        fault_seed: int = 0,
     ) -> None: ...
     def serve(self, seconds: Optional[float] = None, sim_seconds: Optional[float] = None) -> Dict[str, Any]:
         """Serves until ``stop()`` (another thread), ``seconds`` of wall time or ``sim_seconds`` of simulated
         time, GIL released; Ctrl-C stops it (KeyboardInterrupt). Returns the counts served (``sim_time``,
         ``steps``, ``instructions``, ``replies``, ``bytes_in``, ``bytes_out``, ``clients``, ``wall``,
-        ``missed_deadlines``, ``max_lag``, ``max_reply_latency``, ``stopped``)."""
+        ``missed_deadlines``, ``max_lag``, ``max_reply_latency``, ``stopped``, and the faults injected:
+        ``faults_dropped``, ``faults_corrupted``, ``faults_muted``, ``faults_overloads``)."""
     def stop(self) -> None:
         """Asks a running ``serve()`` to return."""
     def close(self) -> None:

@@ -127,3 +127,60 @@ def test_a_tcp_client_is_served_and_the_traffic_recorded(tmp_path):
     with open(path, "rb") as f:
         packets = [m for _, ch, m in make_reader(f).iter_messages() if ch.topic == "/bus/packets"]
     assert len(packets) == 2, len(packets)  # the ping and its status, in wire order
+
+
+def _ping_over_tcp(port, ids, timeout=0.2):
+    """PINGs each ID over a raw TCP connection; the IDs that answered with a valid status."""
+    import socket
+
+    answered = []
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as c:
+        c.settimeout(timeout)
+        for dxl_id in ids:
+            ping = bytes([0xFF, 0xFF, dxl_id, 0x02, 0x01])
+            c.sendall(ping + bytes([(~sum(ping[2:])) & 0xFF]))
+            try:
+                status = b""
+                while len(status) < 6:
+                    chunk = c.recv(64)
+                    if not chunk:
+                        break
+                    status += chunk
+            except socket.timeout:
+                continue
+            if len(status) == 6 and status[2] == dxl_id and status[5] == (~sum(status[2:5])) & 0xFF:
+                answered.append(dxl_id)
+    return answered
+
+
+def test_faults_from_python_a_muted_servo_and_lost_status_packets():
+    sim = hsl.Sim(noise=False)
+    # Servo 7 off the line from the start; a status packet lost with probability 0.5, seeded.
+    with hsl.Bus(sim, transport="tcp", port=0, cycle=1, steps_per_cycle=1, mute={7: "c0"},
+                 drop_status=0.5, fault_seed=3) as bus:
+        reports = []
+        server = threading.Thread(target=lambda: reports.append(bus.serve(seconds=120)))
+        server.start()
+        try:
+            ids = [1, 2, 7, 8] * 16
+            answered = _ping_over_tcp(bus.port, ids)
+        finally:
+            bus.stop()
+            server.join(timeout=60)
+    r = reports[0]
+    assert 7 not in answered  # muted: never answers
+    # 48 pings to answering servos, each status lost with p = 0.5: within 5 sigma (3.46) of 24.
+    assert abs(len(answered) - 24) < 5 * 3.46, len(answered)
+    # Every unanswered ping was a lost status (a reply later than the client's 0.2 s on a loaded machine
+    # would also count as unanswered: allow two).
+    assert 48 - len(answered) - 2 <= r["faults_dropped"] <= 48 - len(answered) and r["faults_muted"] == 1
+    # Bad fault options are typed errors naming them.
+    for kwargs, exc, match in [
+        ({"drop_status": 1.5}, hsl.BusBadOptionError, "drop_status"),
+        ({"mute": {99: 0.0}}, hsl.BusBadOptionError, "mute"),
+        ({"overload": {7: -1.0}}, hsl.BusBadOptionError, "overload"),
+        ({"overload": {7: "soon"}}, hsl.ArgumentError, "overload"),
+        ({"mute": {300: 0.0}}, hsl.ArgumentError, "mute"),
+    ]:
+        with pytest.raises(exc, match=match):
+            hsl.Bus(sim, transport="tcp", **kwargs)

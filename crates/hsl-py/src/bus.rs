@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use hsl_dxl::Protocol;
 use hsl_sim::bus::serve::{Endpoint, ServeOptions, ServeReport, Server};
-use hsl_sim::bus::{BusOptions, Cycle, SimBus, TimeMode};
+use hsl_sim::bus::{At, BusOptions, Cycle, FaultOptions, SimBus, TimeMode};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -44,10 +44,13 @@ impl PyBus {
     /// Lockstep by default: the simulation advances `steps_per_cycle` steps per bus cycle, a cycle being a
     /// SYNC_WRITE (`cycle="sync_write"`, the framework's 8 ms pattern) or `cycle=n` instruction packets;
     /// `realtime=True` steps it on the wall clock instead. The servos power on limp (torque off), as the
-    /// firmware does. Nothing is served until `serve()`. A recording attached to `sim` gets every packet
+    /// firmware does. Nothing is served until `serve()`. Faults for the robot code to survive, seeded by
+    /// `fault_seed`: `drop_status` / `corrupt_status` the probability that a status packet is lost / has a bad
+    /// checksum; `mute` and `overload` map servo IDs to when the servo goes off the line / shuts down with an
+    /// overload alarm: simulated seconds (a float) or `"c500"` (after 500 lockstep cycles). A recording attached to `sim` gets every packet
     /// served on `/bus/packets`. While `serve()` runs the Sim belongs to the bus: read it afterwards.
     #[new]
-    #[pyo3(signature = (sim, transport="pty", host="127.0.0.1", port=0, link=None, protocol=1, realtime=false, steps_per_cycle=8, cycle=None))]
+    #[pyo3(signature = (sim, transport="pty", host="127.0.0.1", port=0, link=None, protocol=1, realtime=false, steps_per_cycle=8, cycle=None, drop_status=0.0, corrupt_status=0.0, mute=None, overload=None, fault_seed=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -60,7 +63,19 @@ impl PyBus {
         realtime: bool,
         steps_per_cycle: u32,
         cycle: Option<&Bound<'_, PyAny>>,
+        drop_status: f64,
+        corrupt_status: f64,
+        mute: Option<&Bound<'_, pyo3::types::PyDict>>,
+        overload: Option<&Bound<'_, pyo3::types::PyDict>>,
+        fault_seed: u64,
     ) -> PyResult<Self> {
+        let faults = FaultOptions {
+            seed: fault_seed,
+            drop_status,
+            corrupt_status,
+            mute: fault_list(mute, "mute")?,
+            overload: fault_list(overload, "overload")?,
+        };
         let protocol = match protocol {
             1 => Protocol::V1,
             2 => Protocol::V2,
@@ -125,6 +140,7 @@ impl PyBus {
         let options = BusOptions {
             protocol,
             time,
+            faults,
             ..BusOptions::default()
         };
         let mut bus = {
@@ -274,6 +290,36 @@ impl PyBus {
     }
 }
 
+/// `{id: when}` of a `mute` / `overload` argument: `when` simulated seconds (a number) or `"cN"` (after N
+/// lockstep cycles). The bus checks the IDs and times (`BusBadOptionError`).
+fn fault_list(d: Option<&Bound<'_, pyo3::types::PyDict>>, what: &str) -> PyResult<Vec<(u8, At)>> {
+    let Some(d) = d else { return Ok(Vec::new()) };
+    let mut out = Vec::with_capacity(d.len());
+    for (k, v) in d.iter() {
+        let id = errors::u64_arg(&k, what)?;
+        let id = u8::try_from(id).map_err(|_| {
+            errors::arg_err(format!("{what}: ID {id} is not a Dynamixel ID (0..=253)"))
+        })?;
+        let at = if let Ok(s) = v.extract::<String>() {
+            let n = s.strip_prefix('c').and_then(|n| n.parse::<u64>().ok()).ok_or_else(|| {
+                errors::arg_err(format!(
+                    "{what}[{id}] = {s:?}: expected simulated seconds (a number) or \"cN\" (after N cycles)"
+                ))
+            })?;
+            At::Cycle(n)
+        } else {
+            let t: f64 = v.extract().map_err(|_| {
+                errors::arg_err(format!(
+                    "{what}[{id}]: expected simulated seconds (a number) or \"cN\" (after N cycles), got {v}"
+                ))
+            })?;
+            At::Time(t)
+        };
+        out.push((id, at));
+    }
+    Ok(out)
+}
+
 fn report_dict<'py>(py: Python<'py>, r: &ServeReport) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("sim_time", r.sim_time)?;
@@ -288,5 +334,10 @@ fn report_dict<'py>(py: Python<'py>, r: &ServeReport) -> PyResult<Bound<'py, PyD
     d.set_item("max_lag", r.max_lag)?;
     d.set_item("max_reply_latency", r.max_reply_latency)?;
     d.set_item("stopped", r.stopped)?;
+    let f = &r.faults;
+    d.set_item("faults_dropped", f.dropped)?;
+    d.set_item("faults_corrupted", f.corrupted)?;
+    d.set_item("faults_muted", f.muted)?;
+    d.set_item("faults_overloads", f.overloads)?;
     Ok(d)
 }
