@@ -1,0 +1,80 @@
+"""Push recovery while walking in place, with the gyro balance feedback on and off (issue 14): the largest
+chest impulse [N s] the Darwin-style gait survives, sagittal (forward, backward) and lateral (left, right).
+
+    python benches/push_recovery.py [--seeds 0 1 2] [--phases 4] [--iterations 6] [--max-impulse 8]
+
+Each trial: the built-in robot, the Darwin gait walking in place (``Walker("darwin", balance=...)``, leg P 32,
+3 s of settle, then 2 s of walking plus k/phases of a gait period, so that the push meets each support phase),
+an impulse on the chest at its COM in the world frame, then 3 s more; survived = no fall (the walk summary's
+fall detector: chest tilt > 45 deg or chest low). The largest surviving impulse is found by bisection over
+[0, --max-impulse] (assumes one threshold); each printed figure is the median over seeds and phases. Prints one
+row per direction: feedback on, off, and on/off.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+
+import numpy as np
+
+import hsl
+from hsl.motion import Walker
+
+DIRECTIONS = {
+    "forward": (1.0, 0.0),
+    "backward": (-1.0, 0.0),
+    "left": (0.0, 1.0),
+    "right": (0.0, -1.0),
+}
+
+
+def survives(impulse: float, direction: tuple[float, float], balance: bool, seed: int, phase: float) -> bool:
+    sim = hsl.Sim(seed=seed)
+    walker = Walker("darwin", balance=balance)
+    walker.command(0.0, 0.0, 0.0)
+    walker.start()
+    t_push = 5.0 + phase * walker.params.period_time
+    walker.step(sim, int(round(t_push / sim.dt)))
+    summary = walker.summary()
+    if summary is not None and summary["fell_at"] is not None:
+        raise RuntimeError(f"fell before the push (seed {seed}, balance {balance})")
+    dx, dy = direction
+    sim.apply_impulse("chest", [impulse * dx, impulse * dy, 0.0])
+    walker.step(sim, int(round(3.0 / sim.dt)))
+    return walker.summary()["fell_at"] is None
+
+
+def largest_survived(direction, balance: bool, seed: int, phase: float, hi: float, iterations: int) -> float:
+    lo = 0.0
+    if survives(hi, direction, balance, seed, phase):
+        return hi
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        if survives(mid, direction, balance, seed, phase):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--phases", type=int, default=4)
+    ap.add_argument("--iterations", type=int, default=6)
+    ap.add_argument("--max-impulse", type=float, default=8.0)
+    a = ap.parse_args()
+    if a.iterations < 1 or a.phases < 1 or not (a.max_impulse > 0 and np.isfinite(a.max_impulse)):
+        ap.error("--iterations and --phases must be >= 1 and --max-impulse a finite value > 0 [N s]")
+    cases = [(s, k / a.phases) for s in a.seeds for k in range(a.phases)]
+    print(f"{'direction':<10} {'feedback on [N s]':>18} {'off [N s]':>10} {'on/off':>7}")
+    for name, d in DIRECTIONS.items():
+        on = statistics.median(largest_survived(d, True, s, p, a.max_impulse, a.iterations) for s, p in cases)
+        off = statistics.median(largest_survived(d, False, s, p, a.max_impulse, a.iterations) for s, p in cases)
+        ratio = on / off if off > 0 else float("inf")
+        print(f"{name:<10} {on:>18.2f} {off:>10.2f} {ratio:>7.2f}")
+
+
+if __name__ == "__main__":
+    main()
