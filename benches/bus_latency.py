@@ -16,6 +16,7 @@ Prints medians over the repeats. Needs `dynamixel-sdk` (requirements-test.txt) a
 from __future__ import annotations
 
 import argparse
+import contextlib
 import platform
 import statistics
 import threading
@@ -34,68 +35,58 @@ class SlackPortHandler(sdk.PortHandler):
         self.packet_timeout = (self.tx_time_per_byte * packet_length) + 500.0
 
 
-def serve_in_thread(bus: hsl.Bus) -> tuple[threading.Thread, list]:
-    out: list = []
-    t = threading.Thread(target=lambda: out.append(bus.serve(seconds=3600)))
-    t.start()
-    return t, out
-
-
-def read_latencies(reads: int) -> list[float]:
-    """Seconds per READ round trip over the pty."""
+@contextlib.contextmanager
+def sdk_client(steps_per_cycle: int = 8):
+    """A fresh Sim behind an `hsl.Bus` on a pty served in a thread, and the SDK's (port, 1.0 packet handler)
+    opened on it; closed and the server joined on exit."""
     sim = hsl.Sim(noise=False)
-    with hsl.Bus(sim, transport="pty") as bus:
-        server, _ = serve_in_thread(bus)
+    with hsl.Bus(sim, transport="pty", steps_per_cycle=steps_per_cycle) as bus:
+        server = threading.Thread(target=lambda: bus.serve(seconds=3600))
+        server.start()
         try:
             port = SlackPortHandler(bus.path)
             assert port.openPort() and port.setBaudRate(1_000_000)
-            ph = sdk.PacketHandler(1.0)
-            out = []
-            for _ in range(reads):
-                t0 = time.perf_counter()
-                _, res, _ = ph.read2ByteTxRx(port, 14, 36)
-                out.append(time.perf_counter() - t0)
-                assert res == sdk.COMM_SUCCESS, ph.getTxRxResult(res)
+            yield port, sdk.PacketHandler(1.0)
             port.closePort()
         finally:
             bus.stop()
             server.join()
+
+
+def read_latencies(reads: int) -> list[float]:
+    """Seconds per READ round trip over the pty."""
+    out = []
+    with sdk_client() as (port, ph):
+        for _ in range(reads):
+            t0 = time.perf_counter()
+            _, res, _ = ph.read2ByteTxRx(port, 14, 36)
+            out.append(time.perf_counter() - t0)
+            assert res == sdk.COMM_SUCCESS, ph.getTxRxResult(res)
     return out
 
 
 def bus_cycles_per_second(cycles: int) -> float:
     """Darwin-OP cycles (SYNC_WRITE of 20 goals + 1.0 BULK_READ of 23 devices) per wall second, lockstep."""
-    sim = hsl.Sim(noise=False)
-    with hsl.Bus(sim, transport="pty", steps_per_cycle=8) as bus:
-        server, _ = serve_in_thread(bus)
-        try:
-            port = SlackPortHandler(bus.path)
-            assert port.openPort() and port.setBaudRate(1_000_000)
-            ph = sdk.PacketHandler(1.0)
+    with sdk_client(steps_per_cycle=8) as (port, ph):
+        for dxl_id in range(1, 21):
+            ph.write1ByteTxRx(port, dxl_id, 24, 1)
+        br = sdk.GroupBulkRead(port, ph)
+        for dxl_id in range(1, 21):
+            br.addParam(dxl_id, 36, 2)
+        br.addParam(200, 38, 12)
+        br.addParam(111, 26, 8)
+        br.addParam(112, 26, 8)
+        br.makeParam()  # the 1.0 workaround: GroupBulkRead.txPacket() raises a TypeError on 1.0
+        t0 = time.perf_counter()
+        for k in range(cycles):
+            sync = sdk.GroupSyncWrite(port, ph, 30, 2)
+            goal = 2048 + (100 if (k // 50) % 2 else 0)
             for dxl_id in range(1, 21):
-                ph.write1ByteTxRx(port, dxl_id, 24, 1)
-            br = sdk.GroupBulkRead(port, ph)
-            for dxl_id in range(1, 21):
-                br.addParam(dxl_id, 36, 2)
-            br.addParam(200, 38, 12)
-            br.addParam(111, 26, 8)
-            br.addParam(112, 26, 8)
-            br.makeParam()  # the 1.0 workaround: GroupBulkRead.txPacket() raises a TypeError on 1.0
-            t0 = time.perf_counter()
-            for k in range(cycles):
-                sync = sdk.GroupSyncWrite(port, ph, 30, 2)
-                goal = 2048 + (100 if (k // 50) % 2 else 0)
-                for dxl_id in range(1, 21):
-                    sync.addParam(dxl_id, [goal & 0xFF, goal >> 8])
-                assert sync.txPacket() == sdk.COMM_SUCCESS
-                assert ph.bulkReadTx(port, br.param, len(br.param)) == sdk.COMM_SUCCESS
-                assert br.rxPacket() == sdk.COMM_SUCCESS
-            rate = cycles / (time.perf_counter() - t0)
-            port.closePort()
-        finally:
-            bus.stop()
-            server.join()
-    return rate
+                sync.addParam(dxl_id, [goal & 0xFF, goal >> 8])
+            assert sync.txPacket() == sdk.COMM_SUCCESS
+            assert ph.bulkReadTx(port, br.param, len(br.param)) == sdk.COMM_SUCCESS
+            assert br.rxPacket() == sdk.COMM_SUCCESS
+        return cycles / (time.perf_counter() - t0)
 
 
 def sim_cycles_per_second(cycles: int) -> float:
