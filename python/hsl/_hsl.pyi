@@ -566,7 +566,9 @@ class Bus:
     servos power on limp (torque off), as the firmware does. A context manager: leaving it closes the
     transport. A recording attached to the Sim gets the traffic on ``/bus/packets``. Faults, seeded by
     ``fault_seed``: ``drop_status`` / ``corrupt_status`` probabilities per status packet; ``mute`` /
-    ``overload``: {servo ID: when}, simulated seconds or ``"cN"`` (after N lockstep cycles)."""
+    ``overload``: {servo ID: when}, simulated seconds or ``"cN"`` (after N lockstep cycles); ``overload_clear``:
+    {overloaded servo ID: when its overload condition goes away}, after which the robot code recovers it as on
+    the robot (Protocol 1: write torque limit and torque enable again; 2: REBOOT)."""
 
     def __init__(
         self,
@@ -583,6 +585,7 @@ class Bus:
         corrupt_status: float = 0.0,
         mute: Optional[Dict[int, Union[float, str]]] = None,
         overload: Optional[Dict[int, Union[float, str]]] = None,
+        overload_clear: Optional[Dict[int, Union[float, str]]] = None,
         fault_seed: int = 0,
     ) -> None: ...
     def serve(self, seconds: Optional[float] = None, sim_seconds: Optional[float] = None) -> Dict[str, Any]:
@@ -590,7 +593,8 @@ class Bus:
         time, GIL released; Ctrl-C stops it (KeyboardInterrupt). Returns the counts served (``sim_time``,
         ``steps``, ``instructions``, ``replies``, ``bytes_in``, ``bytes_out``, ``clients``, ``wall``,
         ``missed_deadlines``, ``max_lag``, ``max_reply_latency``, ``stopped``, and the faults injected:
-        ``faults_dropped``, ``faults_corrupted``, ``faults_muted``, ``faults_overloads``)."""
+        ``faults_dropped``, ``faults_corrupted``, ``faults_muted``, ``faults_overloads``,
+        ``faults_overload_clears``)."""
     def stop(self) -> None:
         """Asks a running ``serve()`` to return."""
     def close(self) -> None:

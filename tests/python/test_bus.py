@@ -180,6 +180,8 @@ def test_faults_from_python_a_muted_servo_and_lost_status_packets():
         ({"mute": {99: 0.0}}, hsl.BusBadOptionError, "mute"),
         ({"overload": {7: -1.0}}, hsl.BusBadOptionError, "overload"),
         ({"overload": {7: "soon"}}, hsl.ArgumentError, "overload"),
+        ({"overload_clear": {7: 1.0}}, hsl.BusBadOptionError, "overload_clear"),
+        ({"overload": {7: 2.0}, "overload_clear": {7: 1.0}}, hsl.BusBadOptionError, "before the overload"),
         ({"mute": {300: 0.0}}, hsl.ArgumentError, "mute"),
     ]:
         with pytest.raises(exc, match=match):

@@ -47,10 +47,12 @@ impl PyBus {
     /// firmware does. Nothing is served until `serve()`. Faults for the robot code to survive, seeded by
     /// `fault_seed`: `drop_status` / `corrupt_status` the probability that a status packet is lost / has a bad
     /// checksum; `mute` and `overload` map servo IDs to when the servo goes off the line / shuts down with an
-    /// overload alarm: simulated seconds (a float) or `"c500"` (after 500 lockstep cycles). A recording attached to `sim` gets every packet
+    /// overload alarm: simulated seconds (a float) or `"c500"` (after 500 lockstep cycles); `overload_clear`
+    /// maps an overloaded servo's ID to when its overload condition goes away, after which the robot code
+    /// recovers it as on the robot (1.0: write torque limit and torque enable again; 2.0: REBOOT). A recording attached to `sim` gets every packet
     /// served on `/bus/packets`. While `serve()` runs the Sim belongs to the bus: read it afterwards.
     #[new]
-    #[pyo3(signature = (sim, transport="pty", host="127.0.0.1", port=0, link=None, protocol=1, realtime=false, steps_per_cycle=8, cycle=None, drop_status=0.0, corrupt_status=0.0, mute=None, overload=None, fault_seed=0))]
+    #[pyo3(signature = (sim, transport="pty", host="127.0.0.1", port=0, link=None, protocol=1, realtime=false, steps_per_cycle=8, cycle=None, drop_status=0.0, corrupt_status=0.0, mute=None, overload=None, overload_clear=None, fault_seed=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -67,6 +69,7 @@ impl PyBus {
         corrupt_status: f64,
         mute: Option<&Bound<'_, pyo3::types::PyDict>>,
         overload: Option<&Bound<'_, pyo3::types::PyDict>>,
+        overload_clear: Option<&Bound<'_, pyo3::types::PyDict>>,
         fault_seed: u64,
     ) -> PyResult<Self> {
         let faults = FaultOptions {
@@ -75,6 +78,7 @@ impl PyBus {
             corrupt_status,
             mute: fault_list(mute, "mute")?,
             overload: fault_list(overload, "overload")?,
+            overload_clear: fault_list(overload_clear, "overload_clear")?,
         };
         let protocol = match protocol {
             1 => Protocol::V1,
@@ -339,5 +343,6 @@ fn report_dict<'py>(py: Python<'py>, r: &ServeReport) -> PyResult<Bound<'py, PyD
     d.set_item("faults_corrupted", f.corrupted)?;
     d.set_item("faults_muted", f.muted)?;
     d.set_item("faults_overloads", f.overloads)?;
+    d.set_item("faults_overload_clears", f.overload_clears)?;
     Ok(d)
 }

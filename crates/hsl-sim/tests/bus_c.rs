@@ -1,7 +1,8 @@
-//! A C client on the virtual bus: `tests/c/darwin_squat.c` (POSIX sockets, Protocol 1.0 SYNC_WRITE of 20 goals +
-//! BULK_READ of the servos, the CM730 and the FSR boards every cycle, the Darwin-OP framework's pattern) is
-//! compiled with the system's `cc` and run against `hsl-sim serve` in lockstep: the robot squats, and the knee's
-//! encoder follows the commanded squat.
+//! A C client on the virtual bus: `tests/c/darwin_squat.c` (POSIX: a serial port through termios, as the
+//! Darwin-OP framework opens its CM730, or a TCP socket; Protocol 1.0 SYNC_WRITE of 20 goals + BULK_READ of the
+//! servos, the CM730 and the FSR boards every cycle, the framework's pattern) is compiled with the system's `cc`
+//! and run against `hsl-sim serve` in lockstep, over the pseudo-terminal and over TCP: the robot squats, and the
+//! knee's encoder follows the commanded squat.
 
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
@@ -12,8 +13,26 @@ use hsl_sim::{Model, SimOptions};
 const SOURCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/c/darwin_squat.c");
 
 #[test]
-fn a_c_client_makes_the_robot_squat_in_lockstep() {
-    let dir = std::env::temp_dir().join(format!("hsl-sim-bus-c-{}", std::process::id()));
+fn a_c_client_makes_the_robot_squat_in_lockstep_over_tcp() {
+    squat_with_the_c_client(Transport::Tcp);
+}
+
+#[test]
+fn a_c_client_makes_the_robot_squat_in_lockstep_over_the_pty() {
+    squat_with_the_c_client(Transport::Pty);
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Transport {
+    Tcp,
+    Pty,
+}
+
+fn squat_with_the_c_client(transport: Transport) {
+    let dir = std::env::temp_dir().join(format!(
+        "hsl-sim-bus-c-{transport:?}-{}",
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let exe = dir.join("darwin_squat");
@@ -112,31 +131,45 @@ fn a_c_client_makes_the_robot_squat_in_lockstep() {
     let plan_path = dir.join("plan.txt");
     std::fs::write(&plan_path, plan).unwrap();
 
-    // The server: lockstep, 8 steps of 1 ms per SYNC_WRITE, on any free TCP port.
+    // The server: lockstep, 8 steps of 1 ms per SYNC_WRITE, on a pseudo-terminal or any free TCP port.
+    let transport_args: &[&str] = match transport {
+        Transport::Tcp => &["--tcp", "0"],
+        Transport::Pty => &["--pty"],
+    };
     let mut server = Command::new(env!("CARGO_BIN_EXE_hsl-sim"))
-        .args(["serve", "--exact-sensors", "--tcp", "0"])
+        .args(["serve", "--exact-sensors"])
+        .args(transport_args)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
     let mut stdout = BufReader::new(server.stdout.take().unwrap());
-    let mut addr = None;
+    let mut at = None;
     for _ in 0..5 {
         let mut line = String::new();
         if stdout.read_line(&mut line).unwrap() == 0 {
             break;
         }
-        if let Some(a) = line.trim().strip_prefix("listening on TCP ") {
-            addr = Some(a.to_string());
+        if let Some(a) = line.trim().strip_prefix("listening on ") {
+            at = Some(a.to_string());
             break;
         }
     }
-    let addr = addr.expect("the server did not start");
-    let (host, port) = addr.rsplit_once(':').unwrap();
-    let out = Command::new(&exe)
-        .args([host, port, plan_path.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let at = at.expect("the server did not start");
+    let mut client = Command::new(&exe);
+    match transport {
+        Transport::Tcp => {
+            let (host, port) = at.strip_prefix("TCP ").unwrap().rsplit_once(':').unwrap();
+            client.args([host, port]);
+        }
+        // The pseudo-terminal's slave path, as a robot program opens /dev/ttyUSB0.
+        Transport::Pty => {
+            let path = at.split(' ').next().unwrap();
+            assert!(path.starts_with("/dev/"), "a pty path: {at}");
+            client.arg(path);
+        }
+    }
+    let out = client.arg(&plan_path).output().unwrap();
     let _ = server.kill();
     let _ = server.wait();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -174,7 +207,7 @@ fn a_c_client_makes_the_robot_squat_in_lockstep() {
     // The feet carry the robot (FSR counts of 1 mN).
     let weight = rows.last().unwrap()[20] as f64 / 1000.0;
     eprintln!(
-        "right knee: goal range {goal_range} ticks, encoder range {seen_range}, worst lag {worst} ticks; feet \
+        "{transport:?}: right knee: goal range {goal_range} ticks, encoder range {seen_range}, worst lag {worst} ticks; feet \
          {weight:.1} N"
     );
     assert!(weight > 20.0, "the feet carry {weight:.1} N");

@@ -328,6 +328,160 @@ fn the_2_0_overload_latches_hardware_error_status_and_the_alert_bit() {
     assert_eq!(read_position(&mut sim, &mut bus, 6).good[0].1, 0);
 }
 
+/// 1.0 recovery, as the MX firmware does it: once the condition is gone the overload bit leaves the status
+/// packets and the LED stops, but the alarm shutdown left torque limit 0, so the joint stays limp (even with
+/// torque enable back on, which a goal write does) until the host writes the torque limit again.
+#[test]
+fn a_cleared_1_0_overload_recovers_when_the_host_writes_the_torque_limit_again() {
+    let (mut sim, mut bus) = setup(
+        Protocol::V1,
+        FaultOptions {
+            overload: vec![(OVERLOADED, At::Cycle(5))],
+            overload_clear: vec![(OVERLOADED, At::Cycle(20))],
+            ..FaultOptions::default()
+        },
+    );
+    let j = sim.model().joint_index("r_knee").unwrap();
+    let knee = OVERLOADED;
+    let mut seen = (false, false);
+    for cycle in 0..30u64 {
+        hold(&mut sim, &mut bus);
+        // hold() ends cycle `cycle + 1`: the READ below comes after it.
+        let err = read_position(&mut sim, &mut bus, knee).good[0].1;
+        let limit = send(&mut sim, &mut bus, knee, code::READ, vec![34, 2]).good[0]
+            .2
+            .clone();
+        let limit = u16::from_le_bytes([limit[0], limit[1]]);
+        let done = cycle + 1;
+        if (5..20).contains(&done) {
+            seen.0 = true;
+            assert_ne!(err & error1::OVERLOAD, 0, "cycle {done}: overload bit");
+            assert_eq!(limit, 0, "cycle {done}: the shutdown sets torque limit 0");
+            assert!(!sim.servo(j).unwrap().registers().torque_enable());
+            assert_eq!(bus.alarm_led(knee), Some(true));
+        } else if done >= 20 {
+            seen.1 = true;
+            assert_eq!(
+                err & error1::OVERLOAD,
+                0,
+                "cycle {done}: the bit clears with the condition"
+            );
+            assert_eq!(
+                limit, 0,
+                "cycle {done}: torque limit stays 0 until the host writes it"
+            );
+            assert_eq!(sim.servo(j).unwrap().registers().torque_limit(), 0);
+            assert_eq!(bus.alarm_led(knee), Some(false));
+        }
+    }
+    assert!(seen.0 && seen.1);
+    assert_eq!(bus.stats().faults.overload_clears, 1);
+    // The host's recovery: torque limit 1023, torque enable 1.
+    let d = send(&mut sim, &mut bus, knee, code::WRITE, vec![34, 0xff, 0x03]);
+    assert_eq!(d.good[0].1, 0);
+    let d = send(&mut sim, &mut bus, knee, code::WRITE, vec![24, 1]);
+    assert_eq!(d.good[0].1, 0);
+    let r = sim.servo(j).unwrap().registers();
+    assert!(r.torque_enable());
+    assert_eq!(r.torque_limit(), 1023);
+}
+
+/// 1.0 recovery, physically: both knees shut down under the robot's weight for 20 cycles (160 ms), then the
+/// condition clears; with the torque limit written back 20 cycles later the knees lift the robot to its pose
+/// again, where without the rewrite the knees stay limp and the robot falls.
+#[test]
+fn recovered_knees_lift_the_robot_again() {
+    let config = hsl_sim::RobotConfig::builtin();
+    let knees = ["l_knee", "r_knee"].map(|n| config.joint(n).unwrap().id);
+    let run = |rewrite: bool| {
+        let (mut sim, mut bus) = setup(
+            Protocol::V1,
+            FaultOptions {
+                overload: knees.map(|id| (id, At::Cycle(60))).to_vec(),
+                overload_clear: knees.map(|id| (id, At::Cycle(80))).to_vec(),
+                ..FaultOptions::default()
+            },
+        );
+        // The pose held before the shutdown, as the robot code would keep commanding it.
+        for _ in 0..60 {
+            hold(&mut sim, &mut bus);
+        }
+        let z_before = sim.base_pose().translation.z;
+        let goals: Vec<u16> = sim.encoder_ticks();
+        let servos: Vec<(u8, usize)> = bus
+            .devices()
+            .filter_map(|(d, s)| match s {
+                Slot::Servo(j) => Some((d.id(), j)),
+                _ => None,
+            })
+            .collect();
+        let command = |sim: &mut Sim, bus: &mut SimBus| {
+            let mut params = vec![30, 2];
+            for &(id, j) in &servos {
+                params.push(id);
+                params.extend_from_slice(&goals[j].to_le_bytes());
+            }
+            send(sim, bus, 254, code::SYNC_WRITE, params);
+        };
+        let mut z_low = f64::INFINITY;
+        for cycle in 60..250 {
+            command(&mut sim, &mut bus);
+            z_low = z_low.min(sim.base_pose().translation.z);
+            if rewrite && cycle == 100 {
+                for id in knees {
+                    send(&mut sim, &mut bus, id, code::WRITE, vec![34, 0xff, 0x03]);
+                }
+            }
+        }
+        (z_before, z_low, sim.base_pose().translation.z)
+    };
+    let (z0, low, z_recovered) = run(true);
+    let (_, _, z_limp) = run(false);
+    eprintln!(
+        "before {z0:.3} m, lowest {low:.3} m, recovered {z_recovered:.3} m, limp {z_limp:.3} m"
+    );
+    assert!(
+        low < z0 - 0.005,
+        "the knees buckle: {low:.3} m vs {z0:.3} m"
+    );
+    // Measured: before 0.511 m, lowest 0.503 m, recovered 0.509 m; left limp the robot falls (0.117 m).
+    assert!(
+        z_recovered > low + 0.004 && (z_recovered - z0).abs() < 0.004 && z_recovered > z_limp + 0.1,
+        "recovered {z_recovered:.3} m, limp {z_limp:.3} m, lowest {low:.3} m, before {z0:.3} m"
+    );
+}
+
+/// 2.0 recovery: Hardware Error Status stays latched (and torque enable refused) after the condition is gone,
+/// until a REBOOT, after which the servo takes torque enable again.
+#[test]
+fn a_cleared_2_0_overload_needs_a_reboot() {
+    let (mut sim, mut bus) = setup(
+        Protocol::V2,
+        FaultOptions {
+            overload: vec![(5, At::START)],
+            overload_clear: vec![(5, At::START)],
+            ..FaultOptions::default()
+        },
+    );
+    let j = sim.model().joint_index_by_id(5).unwrap();
+    let hw = |sim: &mut Sim, bus: &mut SimBus| send(sim, bus, 5, code::READ, vec![70, 0, 1, 0]);
+    let d = hw(&mut sim, &mut bus);
+    assert_ne!(d.good[0].1 & error2::ALERT, 0);
+    assert_eq!(d.good[0].2[0] & 0x20, 0x20, "latched after the clear");
+    send(&mut sim, &mut bus, 5, code::WRITE, vec![64, 0, 1]);
+    assert!(!sim.servo(j).unwrap().registers().torque_enable());
+    assert_eq!(bus.stats().faults.overload_clears, 1);
+    // REBOOT (0x08): the status comes before the reboot, then the error is gone.
+    send(&mut sim, &mut bus, 5, code::REBOOT, vec![]);
+    let d = hw(&mut sim, &mut bus);
+    assert_eq!(d.good[0].1 & error2::ALERT, 0);
+    assert_eq!(d.good[0].2, [0]);
+    let d = send(&mut sim, &mut bus, 5, code::WRITE, vec![64, 0, 1]);
+    assert_eq!(d.good[0].1, 0);
+    assert!(sim.servo(j).unwrap().registers().torque_enable());
+    assert_eq!(bus.alarm_led(5), Some(false));
+}
+
 /// The same seed and the same byte stream give the same faults; another seed, other faults.
 #[test]
 fn faults_are_deterministic_per_seed() {
@@ -340,6 +494,7 @@ fn faults_are_deterministic_per_seed() {
                 corrupt_status: 0.1,
                 mute: vec![(7, At::Cycle(10))],
                 overload: vec![(8, At::Time(0.05))],
+                overload_clear: vec![(8, At::Time(0.1))],
             },
         );
         let mut wire = Vec::new();
@@ -405,6 +560,21 @@ fn bad_fault_options_are_clear_errors() {
                 ..FaultOptions::default()
             },
             "listed twice",
+        ),
+        (
+            FaultOptions {
+                overload_clear: vec![(3, At::Cycle(4))],
+                ..FaultOptions::default()
+            },
+            "ID 3 has no overload to clear",
+        ),
+        (
+            FaultOptions {
+                overload: vec![(3, At::Time(1.0))],
+                overload_clear: vec![(3, At::Time(0.5))],
+                ..FaultOptions::default()
+            },
+            "comes before the overload",
         ),
     ];
     for (faults, want) in cases {

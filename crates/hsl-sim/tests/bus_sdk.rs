@@ -384,6 +384,12 @@ fn bad_flags_busy_ports_and_paths_are_clear_errors() {
         (&["--mute-id", "5@cx"], "--mute-id", 2),
         (&["--mute-id", "42"], "--mute-id", 1),
         (&["--overload-id", "200@1"], "--overload-id", 1),
+        (&["--overload-clear", "5@1"], "--overload-clear", 1),
+        (
+            &["--overload-id", "5@2", "--overload-clear", "5@1"],
+            "--overload-clear",
+            1,
+        ),
         (
             &["--dxl-power-off", "--protocol", "2"],
             "--dxl-power-off",

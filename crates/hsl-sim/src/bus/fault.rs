@@ -54,6 +54,11 @@ impl fmt::Display for At {
 ///   Shutdown register says (overload is in its power-on value), torque off (1.0: torque limit 0 too), so
 ///   the joint goes limp and a later torque enable is turned off again. The alarm LED blinks if the Alarm LED
 ///   register has the overload bit ([`super::SimBus::alarm_led`]).
+/// - `overload_clear`: when the overload condition of these servos (by ID, each one of `overload`) goes away
+///   (the load that caused it removed). What follows is the firmware's recovery, which the robot code must do:
+///   1.0 clears the overload bit from its status packets and the alarm LED, but the torque stays off with torque
+///   limit 0 until the host writes the torque limit (and torque enable) again; 2.0 keeps Hardware Error Status
+///   latched, and refuses torque enable, until a REBOOT. Without an entry the overload lasts the whole run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FaultOptions {
     /// The seed of the packet faults' random draws.
@@ -66,6 +71,8 @@ pub struct FaultOptions {
     pub mute: Vec<(u8, At)>,
     /// Servos that shut down with an overload alarm: (ID, when).
     pub overload: Vec<(u8, At)>,
+    /// When the overload condition of a servo of `overload` goes away: (ID, when).
+    pub overload_clear: Vec<(u8, At)>,
 }
 
 impl Default for FaultOptions {
@@ -76,6 +83,7 @@ impl Default for FaultOptions {
             corrupt_status: 0.0,
             mute: Vec::new(),
             overload: Vec::new(),
+            overload_clear: Vec::new(),
         }
     }
 }
@@ -87,14 +95,16 @@ impl FaultOptions {
             || self.corrupt_status > 0.0
             || !self.mute.is_empty()
             || !self.overload.is_empty()
+            || !self.overload_clear.is_empty()
     }
 
     /// Checks the options against the servos' IDs on the bus.
     ///
     /// # Errors
-    /// [`BusError::BadOption`] naming the option (`drop_status`, `corrupt_status`, `mute`, `overload`): a
-    /// probability outside [0, 1] or not a number, an ID that is not a servo on the bus, an ID listed twice, a
-    /// time that is negative or not finite.
+    /// [`BusError::BadOption`] naming the option (`drop_status`, `corrupt_status`, `mute`, `overload`,
+    /// `overload_clear`): a probability outside [0, 1] or not a number, an ID that is not a servo on the bus, an
+    /// ID listed twice, a time that is negative or not finite, a clear for a servo without an overload or before
+    /// its start.
     pub fn validate(&self, servo_ids: &[u8]) -> Result<(), BusError> {
         for (option, p) in [
             ("drop_status", self.drop_status),
@@ -107,7 +117,11 @@ impl FaultOptions {
                 });
             }
         }
-        for (option, list) in [("mute", &self.mute), ("overload", &self.overload)] {
+        for (option, list) in [
+            ("mute", &self.mute),
+            ("overload", &self.overload),
+            ("overload_clear", &self.overload_clear),
+        ] {
             for (k, &(id, at)) in list.iter().enumerate() {
                 if !servo_ids.contains(&id) {
                     let mut ids = servo_ids.to_vec();
@@ -137,6 +151,28 @@ impl FaultOptions {
                 }
             }
         }
+        for &(id, end) in &self.overload_clear {
+            let Some(&(_, start)) = self.overload.iter().find(|&&(i, _)| i == id) else {
+                return Err(BusError::BadOption {
+                    option: "overload_clear",
+                    reason: format!("ID {id} has no overload to clear"),
+                });
+            };
+            let before = match (start, end) {
+                (At::Time(a), At::Time(b)) => b < a,
+                (At::Cycle(a), At::Cycle(b)) => b < a,
+                // Of different kinds: the clear takes effect once both have come (see `Faults::due`).
+                _ => false,
+            };
+            if before {
+                return Err(BusError::BadOption {
+                    option: "overload_clear",
+                    reason: format!(
+                        "ID {id}: the clear at {end} comes before the overload at {start}"
+                    ),
+                });
+            }
+        }
         Ok(())
     }
 }
@@ -152,6 +188,16 @@ pub struct FaultStats {
     pub muted: u64,
     /// Overload shutdowns so far.
     pub overloads: u64,
+    /// Overload conditions cleared so far.
+    pub overload_clears: u64,
+}
+
+/// The faults that start now ([`Faults::due`]), as servo IDs.
+#[derive(Debug, Default)]
+pub(crate) struct Due {
+    pub(crate) mutes: Vec<u8>,
+    pub(crate) overloads: Vec<u8>,
+    pub(crate) clears: Vec<u8>,
 }
 
 /// The faults' state during a run.
@@ -162,6 +208,7 @@ pub(crate) struct Faults {
     /// Which of `options.mute` / `options.overload` have started.
     pub(crate) muted: Vec<bool>,
     pub(crate) overloaded: Vec<bool>,
+    pub(crate) cleared: Vec<bool>,
     pub(crate) stats: FaultStats,
 }
 
@@ -171,13 +218,15 @@ impl Faults {
             rng: ChaCha8Rng::seed_from_u64(options.seed),
             muted: vec![false; options.mute.len()],
             overloaded: vec![false; options.overload.len()],
+            cleared: vec![false; options.overload_clear.len()],
             options,
             stats: FaultStats::default(),
         }
     }
 
-    /// The mutes and overloads due now that have not started yet: (mutes, overloads) as IDs.
-    pub(crate) fn due(&mut self, time: f64, cycles: u64) -> (Vec<u8>, Vec<u8>) {
+    /// The faults due now that have not started yet, as IDs. An overload clear comes only after its overload
+    /// has started (a clear due in the same packet comes after it).
+    pub(crate) fn due(&mut self, time: f64, cycles: u64) -> Due {
         let start = |list: &[(u8, At)], done: &mut [bool]| {
             let mut ids = Vec::new();
             for (&(id, at), d) in list.iter().zip(done.iter_mut()) {
@@ -190,18 +239,40 @@ impl Faults {
         };
         let mutes = start(&self.options.mute, &mut self.muted);
         let overloads = start(&self.options.overload, &mut self.overloaded);
+        let mut clears = Vec::new();
+        for (k, &(id, at)) in self.options.overload_clear.iter().enumerate() {
+            if !self.cleared[k] && at.reached(time, cycles) && self.overload_started(id) {
+                self.cleared[k] = true;
+                clears.push(id);
+            }
+        }
         self.stats.muted += mutes.len() as u64;
         self.stats.overloads += overloads.len() as u64;
-        (mutes, overloads)
+        self.stats.overload_clears += clears.len() as u64;
+        Due {
+            mutes,
+            overloads,
+            clears,
+        }
     }
 
-    /// Whether the overload of servo `id` has started.
-    pub(crate) fn overloaded(&self, id: u8) -> bool {
+    fn overload_started(&self, id: u8) -> bool {
         self.options
             .overload
             .iter()
             .zip(&self.overloaded)
             .any(|(&(i, _), &on)| on && i == id)
+    }
+
+    /// Whether the overload condition of servo `id` holds now: started and not cleared.
+    pub(crate) fn overloaded(&self, id: u8) -> bool {
+        self.overload_started(id)
+            && !self
+                .options
+                .overload_clear
+                .iter()
+                .zip(&self.cleared)
+                .any(|(&(i, _), &done)| done && i == id)
     }
 
     /// Drops or corrupts status packets (`bytes` of each, in bus order), one draw per packet and fault.

@@ -405,6 +405,7 @@ impl Server {
             corrupted: after.faults.corrupted - before.faults.corrupted,
             muted: after.faults.muted - before.faults.muted,
             overloads: after.faults.overloads - before.faults.overloads,
+            overload_clears: after.faults.overload_clears - before.faults.overload_clears,
         };
         report.steps = sim.step_count() - steps0;
         report.sim_time = sim.time();

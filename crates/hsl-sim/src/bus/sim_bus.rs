@@ -398,20 +398,25 @@ impl SimBus {
         })
     }
 
-    /// Starts the mutes and overloads that are due (before each instruction packet).
+    /// Starts the mutes, overloads and overload clears that are due (before each instruction packet).
     fn start_faults(&mut self, sim: &mut Sim) {
-        let (mutes, overloads) = self.faults.due(sim.time(), self.cycles);
-        for id in mutes {
+        let due = self.faults.due(sim.time(), self.cycles);
+        for id in due.mutes {
             if let Some(d) = self.bus.device_mut(id) {
                 d.set_online(false);
             }
         }
-        for id in overloads {
+        let alarms = due
+            .overloads
+            .into_iter()
+            .map(|id| (id, true))
+            .chain(due.clears.into_iter().map(|id| (id, false)));
+        for (id, on) in alarms {
             let Some(k) = self.bus.devices().iter().position(|d| d.id() == id) else {
                 continue;
             };
             let device = self.bus.device_mut(id).expect("found above");
-            let changed = device.set_alarm(Alarm::Overload, true);
+            let changed = device.set_alarm(Alarm::Overload, on);
             if let (Slot::Servo(j), false) = (self.slots[k], changed.is_empty())
                 && let Some(s) = sim.servo_mut(j)
             {

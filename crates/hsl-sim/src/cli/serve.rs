@@ -96,6 +96,11 @@ pub struct ServeArgs {
     /// (`ID@cN`): overload bit in its status, torque off, alarm LED. Repeatable.
     #[arg(long, value_name = "ID@T", value_parser = parse_overload)]
     pub overload_id: Vec<(u8, At)>,
+    /// Fault injection: the overload condition of servo ID (one of `--overload-id`) goes away at T seconds
+    /// (`ID@T`) or lockstep cycle N (`ID@cN`). The robot code then recovers as on the robot: Protocol 1.0 by
+    /// writing the torque limit and torque enable again, 2.0 by a REBOOT. Repeatable.
+    #[arg(long, value_name = "ID@T", value_parser = parse_overload)]
+    pub overload_clear: Vec<(u8, At)>,
     /// Seed of the fault injection's random draws (0..=2^64-1).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub fault_seed: u64,
@@ -181,6 +186,7 @@ impl ServeArgs {
                 corrupt_status: self.corrupt_status,
                 mute: self.mute_id.clone(),
                 overload: self.overload_id.clone(),
+                overload_clear: self.overload_clear.clone(),
             },
             ..BusOptions::default()
         }
@@ -237,6 +243,7 @@ pub fn serve(
             let flag = match *option {
                 "mute" => "--mute-id",
                 "overload" => "--overload-id",
+                "overload_clear" => "--overload-clear",
                 "drop_status" => "--drop-status",
                 "corrupt_status" => "--corrupt-status",
                 _ => return anyhow::Error::new(e),
@@ -284,12 +291,13 @@ pub fn serve(
             };
             let _ = writeln!(
                 out,
-                "faults (seed {}): status lost {}, corrupted {}, muted [{}], overload [{}]",
+                "faults (seed {}): status lost {}, corrupted {}, muted [{}], overload [{}], overload cleared [{}]",
                 f.seed,
                 f.drop_status,
                 f.corrupt_status,
                 list(&f.mute),
-                list(&f.overload)
+                list(&f.overload),
+                list(&f.overload_clear)
             );
         }
         let _ = writeln!(out, "listening on {}", server.describe());

@@ -1,9 +1,11 @@
-/* A robot program in the Darwin-OP framework's pattern, in plain C on POSIX sockets: every cycle one Protocol 1.0
+/* A robot program in the Darwin-OP framework's pattern, in plain C on POSIX (a serial port through termios, as
+ * the framework's LinuxCM730 opens /dev/ttyUSB0, or a TCP socket): every cycle one Protocol 1.0
  * SYNC_WRITE of the 20 goal positions, then one BULK_READ of the 20 servos' present positions, the CM730's gyro
  * and accelerometer and the two FSR boards. The goals come from a plan file (the squat), so that the program
  * knows nothing of the simulator.
  *
- * usage: darwin_squat HOST PORT PLAN
+ * usage: darwin_squat DEVICE PLAN       a serial port (e.g. the pty `hsl-sim serve` prints), raw, 1 Mbaud
+ *        darwin_squat HOST PORT PLAN    a TCP address
  * PLAN:  n id_1 .. id_n            the servos
  *        m p_gain id_1 .. id_m     the servos whose P gain is set first
  *        cycles                    then one line of n goal positions [ticks] per cycle
@@ -16,12 +18,14 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
 #include <sys/socket.h>
+#include <termios.h>
 #include <unistd.h>
 
 #define MAX_SERVOS 32
 
-static int sock = -1;
+static int sock = -1; /* the serial port or the socket */
 static unsigned char rx[8192];
 static size_t rx_len = 0;
 
@@ -93,14 +97,46 @@ static void write_byte(unsigned char id, unsigned char addr, unsigned char value
     if (read_status(buf, sizeof buf, &n, &err) != id || err != 0) fail("WRITE status");
 }
 
+/* Opens a serial port as LinuxCM730 does: raw 8N1, no flow control, 1 Mbaud (B1000000). */
+static int open_serial(const char *path) {
+    int fd = open(path, O_RDWR | O_NOCTTY);
+    if (fd < 0) return -1;
+    struct termios t;
+    if (tcgetattr(fd, &t) != 0) return -1;
+    memset(&t, 0, sizeof t);
+    t.c_cflag = CS8 | CLOCAL | CREAD;
+    t.c_iflag = IGNPAR;
+    t.c_cc[VTIME] = 0;
+    t.c_cc[VMIN] = 0;
+    cfsetispeed(&t, B1000000);
+    cfsetospeed(&t, B1000000);
+    if (tcsetattr(fd, TCSANOW, &t) != 0) return -1;
+    tcflush(fd, TCIFLUSH);
+    return fd;
+}
+
+static int open_tcp(const char *host, const char *port) {
+    struct sockaddr_in addr;
+    memset(&addr, 0, sizeof addr);
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons((unsigned short)atoi(port));
+    if (inet_pton(AF_INET, host, &addr.sin_addr) != 1) return -1;
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    if (fd < 0 || connect(fd, (struct sockaddr *)&addr, sizeof addr) != 0) return -1;
+    int one = 1;
+    setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    return fd;
+}
+
 int main(int argc, char **argv) {
-    if (argc != 4) {
-        fprintf(stderr, "usage: darwin_squat HOST PORT PLAN\n");
+    if (argc != 3 && argc != 4) {
+        fprintf(stderr, "usage: darwin_squat DEVICE PLAN | darwin_squat HOST PORT PLAN\n");
         return 1;
     }
-    FILE *plan = fopen(argv[3], "r");
+    const char *plan_path = argv[argc - 1];
+    FILE *plan = fopen(plan_path, "r");
     if (!plan) {
-        perror(argv[3]);
+        perror(plan_path);
         return 1;
     }
     int n, m, p_gain, cycles, ids[MAX_SERVOS], gain_ids[MAX_SERVOS];
@@ -112,15 +148,11 @@ int main(int argc, char **argv) {
         if (fscanf(plan, "%d", &gain_ids[i]) != 1) return 1;
     if (fscanf(plan, "%d", &cycles) != 1 || cycles < 1) return 1;
 
-    struct sockaddr_in addr;
-    memset(&addr, 0, sizeof addr);
-    addr.sin_family = AF_INET;
-    addr.sin_port = htons((unsigned short)atoi(argv[2]));
-    if (inet_pton(AF_INET, argv[1], &addr.sin_addr) != 1) return 1;
-    sock = socket(AF_INET, SOCK_STREAM, 0);
-    if (sock < 0 || connect(sock, (struct sockaddr *)&addr, sizeof addr) != 0) fail("connect");
-    int one = 1;
-    setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    sock = argc == 3 ? open_serial(argv[1]) : open_tcp(argv[1], argv[2]);
+    if (sock < 0) {
+        perror(argv[1]);
+        fail(argc == 3 ? "open serial port" : "connect");
+    }
 
     /* The framework's start: the CM730's Dynamixel power on, then the leg gains. */
     write_byte(200, 24, 1);
