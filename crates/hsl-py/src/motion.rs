@@ -397,6 +397,10 @@ fn summary_dict<'py>(py: Python<'py>, s: &WalkSummary) -> PyResult<Bound<'py, Py
     d.set_item("median_lift_ratio", s.median_lift_ratio)?;
     d.set_item("touchdowns", s.touchdowns)?;
     d.set_item("median_touchdown_delay", s.median_touchdown_delay)?;
+    d.set_item("touchdowns_within_20ms", s.touchdowns_within_20ms)?;
+    d.set_item("near_stall_fraction", s.near_stall_fraction)?;
+    d.set_item("single_support_seconds", s.single_support_seconds)?;
+    d.set_item("cop_in_stance_sole", s.cop_in_stance_sole)?;
     Ok(d)
 }
 

@@ -777,7 +777,7 @@ fn overlapping_pairs(
 }
 
 /// Corner/extreme points of a shape in its own frame (for the initial height).
-fn shape_points(s: &crate::description::Shape) -> Vec<Vector> {
+pub(crate) fn shape_points(s: &crate::description::Shape) -> Vec<Vector> {
     use crate::description::Shape;
     match s {
         Shape::Cuboid(h) => {

@@ -77,6 +77,34 @@ fn darwin_walks_10_m_straight_at_0_4_m_s_and_1_m_backwards_on_seed_0() {
 }
 
 #[test]
+fn zmp_walks_straight_at_0_3_m_s_and_its_cop_metric_counts_single_support() {
+    let options = WalkOptions {
+        gait: Gait::Zmp,
+        ..WalkOptions::default()
+    };
+    let s = walk(1, &options, WalkCommand::walk(0.3, 0.0, 0.0), 5.0);
+    println!("{s}");
+    assert_eq!(s.gait, Gait::Zmp);
+    assert_eq!(s.fell_at, None, "{s}");
+    // Plan 1.08 m; measured 1.15-1.28 m over seeds 0-2.
+    assert!((0.9..=1.6).contains(&s.displacement[0]), "{s}");
+    // The plan's single support is 0.8 of each 0.4 s step (zmp.toml: dsp_ratio 0.2): 0.32 s per footstep,
+    // give or take the step in progress at the end.
+    let per_step = 0.8 * 0.4;
+    assert!(
+        (s.single_support_seconds - per_step * s.footsteps as f64).abs() <= per_step + 1e-9,
+        "{} s of single support for {} footsteps\n{s}",
+        s.single_support_seconds,
+        s.footsteps
+    );
+    // Measured 65-76 % over seeds 0-2 (the issue asks >= 95 %, not met): for the first ~80 ms of each single
+    // support the robot still stands on the foot the plan lifts. A metric that never counted (0) or counted
+    // everything inside would fail here.
+    let cop = s.cop_in_stance_sole.unwrap();
+    assert!((0.5..1.0).contains(&cop), "{s}");
+}
+
+#[test]
 fn a_seed_gives_one_summary() {
     let options = WalkOptions {
         settle: 1.0,

@@ -15,6 +15,8 @@ pub const LIFTED_OFF: f64 = 1.0;
 pub const TOUCHED_DOWN: f64 = 10.0;
 /// A leg servo is near its limit above this fraction of its stall torque [-].
 pub const NEAR_STALL: f64 = 0.9;
+/// Below this total normal force [N] the robot is not standing on anything: its COP is outside every sole.
+pub const AIRBORNE: f64 = 5.0;
 /// A touchdown later than this after the planned one is not searched for [s].
 const TOUCHDOWN_WINDOW: f64 = 0.3;
 /// The feet in [`MotionOutput`] order (0 = right, 1 = left).
@@ -62,6 +64,40 @@ pub struct WalkMetrics {
     steps: u64,
     near_stall_steps: u64,
     near_stall_by_joint: Vec<u64>,
+    /// The soles' contact rectangles, [x_min, x_max, y_min, y_max] in the sole frame [m] (in `FEET` order).
+    soles: [Option<[f64; 4]>; 2],
+    /// Physics steps of planned single support, and those with the measured COP inside the stance sole.
+    single_support_steps: u64,
+    cop_inside_steps: u64,
+}
+
+/// The contact rectangle of a foot: the extent, in its sole frame, of the lowest face of its body's collision
+/// shapes (the points within 1 mm of the lowest), [x_min, x_max, y_min, y_max] [m].
+fn sole_rectangle(sim: &Sim, side: Side) -> Option<[f64; 4]> {
+    let model = sim.model();
+    let foot = model.feet.iter().find(|f| f.side == side)?;
+    let body = &model.description.bodies[foot.sole.body];
+    let sole_from_body = foot.sole.body_from_frame.inverse();
+    let points: Vec<_> = body
+        .collisions
+        .iter()
+        .flat_map(|c| {
+            crate::model::shape_points(&c.shape)
+                .into_iter()
+                .map(move |p| (sole_from_body * c.pose).transform_point(p))
+        })
+        .collect();
+    let z_min = points.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    let mut r = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for p in points.iter().filter(|p| p.z < z_min + 1e-3) {
+        r = [r[0].min(p.x), r[1].max(p.x), r[2].min(p.y), r[3].max(p.y)];
+    }
+    (r[0] < r[1] && r[2] < r[3]).then_some(r)
 }
 
 fn yaw_of(r: &rapier3d_f64::math::Rotation) -> f64 {
@@ -119,7 +155,35 @@ impl WalkMetrics {
             swings: 0,
             steps: 0,
             near_stall_steps: 0,
+            soles: FEET.map(|(side, _)| sole_rectangle(sim, side)),
+            single_support_steps: 0,
+            cop_inside_steps: 0,
         }
+    }
+
+    /// Whether the measured centre of pressure of both feet together lies inside the stance sole `i`'s
+    /// contact rectangle (at the sole's simulated pose); false when nothing carries the robot.
+    fn cop_inside(&self, sim: &Sim, i: usize) -> bool {
+        let (mut f_sum, mut c) = (0.0, Vector::ZERO);
+        for (side, frame) in FEET {
+            let (Some(contact), Some(pose)) = (sim.foot_contact(side), sim.frame_pose(frame))
+            else {
+                continue;
+            };
+            if let Some([x, y]) = contact.cop {
+                let f = contact.normal_force();
+                c += f * pose.transform_point(Vector::new(x, y, 0.0));
+                f_sum += f;
+            }
+        }
+        let (Some(r), Some(pose)) = (self.soles[i], sim.frame_pose(FEET[i].1)) else {
+            return false;
+        };
+        if f_sum < AIRBORNE {
+            return false;
+        }
+        let p = pose.inverse_transform_point(c / f_sum);
+        (r[0]..=r[1]).contains(&p.x) && (r[2]..=r[3]).contains(&p.y)
     }
 
     /// Takes in the physics step just made; `out` is the engine's tick in effect over it.
@@ -149,6 +213,15 @@ impl WalkMetrics {
             }
         }
         self.near_stall_steps += near as u64;
+        let stance = match out.support {
+            Support::Right => Some(0),
+            Support::Left => Some(1),
+            Support::Double => None,
+        };
+        if let Some(i) = stance {
+            self.single_support_steps += 1;
+            self.cop_inside_steps += self.cop_inside(sim, i) as u64;
+        }
         for (i, (side, frame)) in FEET.iter().enumerate() {
             let Some(p) = sim.frame_pose(frame) else {
                 continue;
@@ -294,6 +367,9 @@ impl WalkMetrics {
             touchdowns_within_20ms: self.delays.iter().filter(|d| d.abs() <= 0.02).count(),
             near_stall_fraction: self.near_stall_steps as f64 / self.steps.max(1) as f64,
             worst_near_stall: worst,
+            single_support_seconds: self.single_support_steps as f64 * sim.model().options.dt,
+            cop_in_stance_sole: (self.single_support_steps > 0)
+                .then(|| self.cop_inside_steps as f64 / self.single_support_steps as f64),
         }
     }
 }
@@ -348,6 +424,12 @@ pub struct WalkSummary {
     pub near_stall_fraction: f64,
     /// The leg joint most often near stall and its fraction of steps.
     pub worst_near_stall: Option<(String, f64)>,
+    /// Time in the plan's single support [s].
+    pub single_support_seconds: f64,
+    /// Fraction of that time with the measured centre of pressure (of both feet's contact forces together)
+    /// inside the contact rectangle of the plan's stance sole, at its simulated pose [-]; `None` without
+    /// single support. The ZMP gait's balance criterion: the robot rests on the foot the plan stands on.
+    pub cop_in_stance_sole: Option<f64>,
 }
 
 fn mm(v: Option<f64>) -> String {
@@ -423,6 +505,13 @@ impl std::fmt::Display for WalkSummary {
         if let Some((j, frac)) = &self.worst_near_stall {
             write!(f, " (most: {j}, {:.1} %)", 100.0 * frac)?;
         }
-        writeln!(f)
+        writeln!(f)?;
+        writeln!(
+            f,
+            "COP in stance sole {} of {:.2} s of single support",
+            self.cop_in_stance_sole
+                .map_or("-".into(), |r| format!("{:.1} %", 100.0 * r)),
+            self.single_support_seconds
+        )
     }
 }
