@@ -239,3 +239,42 @@ fn a_recording_gets_the_plan_every_control_tick() {
         );
     }
 }
+
+/// The determinism: the same walk with the same seed records the same file, byte for byte (sensor noise,
+/// gyro calibration and the command schedule included); another seed, another file.
+#[test]
+fn a_seed_gives_one_recording_byte_for_byte() {
+    let run = |seed: &str, name: &str| {
+        let path = tmp(name);
+        let _ = std::fs::remove_file(&path);
+        let out = Command::new(BIN)
+            .args([
+                "walk",
+                "--vx",
+                "0.3",
+                "--vy",
+                "0.05",
+                "--seconds",
+                "0.5",
+                "--settle",
+                "1",
+            ])
+            .args(["--seed", seed, "--record", path.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        bytes
+    };
+    let a = run("3", "det-a.mcap");
+    let b = run("3", "det-b.mcap");
+    let c = run("4", "det-c.mcap");
+    assert!(a.len() > 100_000, "{} bytes", a.len());
+    assert!(a == b, "same seed, different bytes");
+    assert!(a != c, "another seed, the same bytes");
+}

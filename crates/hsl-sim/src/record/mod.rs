@@ -54,7 +54,9 @@
 //! player publish the same times); tools that show dates show 1970-01-01 plus the simulation time, on
 //! purpose. [`StartStamp::WallClock`] (the binary's `--start-stamp now`) starts at the UNIX time when the
 //! recorder is created, for merging with a real robot's bags. Either way the file's `hsl` metadata record
-//! holds `start_stamp_ns` and the wall clock at creation, and `hsl_sim` the step, seed and record period.
+//! holds `start_stamp_ns`, and `hsl_sim` the step, seed and record period. Nothing in a recording depends on the
+//! wall clock unless the start stamp is taken from it: the same run with the same seed writes the same file,
+//! byte for byte.
 //!
 //! # Chunks, ending a recording, recovery
 //! Chunks are uncompressed, held in memory until complete, and cut when the next message would take them

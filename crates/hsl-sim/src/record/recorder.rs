@@ -462,10 +462,9 @@ impl Recorder {
         if options.chunk_bytes == 0 {
             return invalid("chunk_bytes", 0.0, "at least 1 byte");
         }
-        let wall = wall_clock_ns();
         let start_ns = match options.start_stamp {
             StartStamp::SimTime => 0,
-            StartStamp::WallClock => wall,
+            StartStamp::WallClock => wall_clock_ns(),
             StartStamp::Nanoseconds(ns) => ns,
         };
         if start_ns > StartStamp::LATEST_NS {
@@ -519,11 +518,11 @@ impl Recorder {
         for &(topic, ty, durability, depth) in CHANNELS {
             rec.declare(topic, ty, QosProfile { depth, durability })?;
         }
+        // No wall-clock time in the file unless the stamps are taken from it: the same run, the same bytes.
         rec.write_metadata(
             "hsl",
             &[
                 ("start_stamp_ns", start_ns.to_string()),
-                ("wall_clock_at_creation_ns", wall.to_string()),
                 (
                     "time",
                     "log time = publish time = header stamp = start_stamp_ns + recording time"
