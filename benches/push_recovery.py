@@ -1,10 +1,12 @@
 """Push recovery while walking in place, with the gyro balance feedback on and off (issue 14): the largest
-chest impulse [N s] the Darwin-style gait survives, sagittal (forward, backward) and lateral (left, right).
+chest impulse [N s] a gait survives, sagittal (forward, backward) and lateral (left, right).
 
-    python benches/push_recovery.py [--seeds 0 1 2] [--phases 4] [--iterations 6] [--max-impulse 8]
+    python benches/push_recovery.py [--gait darwin|zmp] [--seeds 0 1 2] [--phases 4] [--iterations 6]
+                                    [--max-impulse 8]
 
-Each trial: the built-in robot, the Darwin gait walking in place (``Walker("darwin", balance=...)``, leg P 32,
-3 s of settle, then 2 s of walking plus k/phases of a gait period, so that the push meets each support phase),
+Each trial: the built-in robot, the gait walking in place (``Walker(gait, balance=...)``, leg P 32, 3 s of
+settle, then 2 s of walking plus k/phases of a gait period (Darwin: ``period_time``; ZMP: two steps), so that
+the push meets each support phase),
 an impulse on the chest at its COM in the world frame, then 3 s more; survived = no fall (the walk summary's
 fall detector: chest tilt > 45 deg or chest low). The largest surviving impulse is found by bisection over
 [0, --max-impulse] (assumes one threshold); each printed figure is the median over seeds and phases. Prints one
@@ -29,12 +31,20 @@ DIRECTIONS = {
 }
 
 
-def survives(impulse: float, direction: tuple[float, float], balance: bool, seed: int, phase: float) -> bool:
+def gait_period(walker: Walker) -> float:
+    """One gait cycle (a step of each foot) [s]."""
+    if walker.gait == "darwin":
+        return float(walker.params.period_time)
+    return 2.0 * float(walker.params.step_period)
+
+
+def survives(impulse: float, direction: tuple[float, float], balance: bool, seed: int, phase: float,
+             gait: str = "darwin") -> bool:
     sim = hsl.Sim(seed=seed)
-    walker = Walker("darwin", balance=balance)
+    walker = Walker(gait, balance=balance)
     walker.command(0.0, 0.0, 0.0)
     walker.start()
-    t_push = 5.0 + phase * walker.params.period_time
+    t_push = 5.0 + phase * gait_period(walker)
     walker.step(sim, int(round(t_push / sim.dt)))
     summary = walker.summary()
     if summary is not None and summary["fell_at"] is not None:
@@ -45,13 +55,14 @@ def survives(impulse: float, direction: tuple[float, float], balance: bool, seed
     return walker.summary()["fell_at"] is None
 
 
-def largest_survived(direction, balance: bool, seed: int, phase: float, hi: float, iterations: int) -> float:
+def largest_survived(direction, balance: bool, seed: int, phase: float, hi: float, iterations: int,
+                     gait: str = "darwin") -> float:
     lo = 0.0
-    if survives(hi, direction, balance, seed, phase):
+    if survives(hi, direction, balance, seed, phase, gait):
         return hi
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
-        if survives(mid, direction, balance, seed, phase):
+        if survives(mid, direction, balance, seed, phase, gait):
             lo = mid
         else:
             hi = mid
@@ -60,6 +71,7 @@ def largest_survived(direction, balance: bool, seed: int, phase: float, hi: floa
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--gait", choices=["darwin", "zmp"], default="darwin")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--phases", type=int, default=4)
     ap.add_argument("--iterations", type=int, default=6)
@@ -68,10 +80,13 @@ def main() -> None:
     if a.iterations < 1 or a.phases < 1 or not (a.max_impulse > 0 and np.isfinite(a.max_impulse)):
         ap.error("--iterations and --phases must be >= 1 and --max-impulse a finite value > 0 [N s]")
     cases = [(s, k / a.phases) for s in a.seeds for k in range(a.phases)]
+    print(f"gait {a.gait}")
     print(f"{'direction':<10} {'feedback on [N s]':>18} {'off [N s]':>10} {'on/off':>7}")
     for name, d in DIRECTIONS.items():
-        on = statistics.median(largest_survived(d, True, s, p, a.max_impulse, a.iterations) for s, p in cases)
-        off = statistics.median(largest_survived(d, False, s, p, a.max_impulse, a.iterations) for s, p in cases)
+        on = statistics.median(largest_survived(d, True, s, p, a.max_impulse, a.iterations, a.gait)
+                               for s, p in cases)
+        off = statistics.median(largest_survived(d, False, s, p, a.max_impulse, a.iterations, a.gait)
+                                for s, p in cases)
         ratio = on / off if off > 0 else float("inf")
         print(f"{name:<10} {on:>18.2f} {off:>10.2f} {ratio:>7.2f}")
 

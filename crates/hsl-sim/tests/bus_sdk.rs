@@ -427,3 +427,60 @@ fn bad_flags_busy_ports_and_paths_are_clear_errors() {
     assert_eq!(std::fs::read(&rec).unwrap(), b"old");
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// Real time: the simulation waits for the robot code (its clock starts at the client's first byte), then runs
+/// on the wall clock: 1 s of simulated time takes 1 s of wall time after the client connected, not from the
+/// server's start (where a limp robot would fall before its code came).
+#[test]
+fn real_time_starts_with_the_clients_first_byte_and_keeps_to_the_wall_clock() {
+    let mut server = serve(&["--tcp", "0", "--realtime", "--seconds", "1"]);
+    let addr = server.at.strip_prefix("tcp:").unwrap().to_string();
+    std::thread::sleep(Duration::from_millis(700));
+    let mut c = TcpStream::connect(&addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let ping = [0xFF, 0xFF, 1, 2, 1, !(1u8 + 2 + 1)];
+    let began = std::time::Instant::now();
+    let mut answered = 0;
+    // PING every 8 ms until the server ends (1 s of simulated time).
+    while began.elapsed() < Duration::from_secs(10) {
+        if c.write_all(&ping).is_err() {
+            break;
+        }
+        let mut status = [0u8; 6];
+        match c.read_exact(&mut status) {
+            Ok(()) => answered += 1,
+            Err(_) => break,
+        }
+        std::thread::sleep(Duration::from_millis(8));
+    }
+    let client_wall = began.elapsed().as_secs_f64();
+    let mut rest = String::new();
+    let _ = server.stdout.read_to_string(&mut rest);
+    let _ = server.child.wait();
+    let field = |name: &str| -> f64 {
+        let line = rest
+            .lines()
+            .find(|l| l.starts_with(name))
+            .unwrap_or_else(|| panic!("{rest}"));
+        line[name.len()..]
+            .trim()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (sim, wall) = (field("simulated time"), field("wall time"));
+    println!(
+        "{answered} pings answered in {client_wall:.3} s; server: {sim} s simulated, {wall} s wall"
+    );
+    assert!((sim - 1.0).abs() < 1e-9, "{rest}");
+    // The server's wall time includes the 0.7 s before the client; the simulation's second came after it.
+    assert!(wall >= 1.0 + 0.6, "{rest}");
+    assert!(
+        (0.9..=1.6).contains(&client_wall),
+        "the client saw {client_wall:.3} s\n{rest}"
+    );
+    assert!(answered > 30, "{answered}\n{rest}");
+}

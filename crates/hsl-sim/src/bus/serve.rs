@@ -45,8 +45,9 @@ pub enum Endpoint {
 /// How the loop runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ServeOptions {
-    /// Real time: the simulation steps on the wall clock, `dt` per `dt`, whatever the bus does. Otherwise the
-    /// bus's own time mode runs it (lockstep), and the simulation waits for the client.
+    /// Real time: the simulation steps on the wall clock, `dt` per `dt`, whatever the bus does, from the first
+    /// byte a client sends (until then the robot waits for its code, as in lockstep). Otherwise the bus's own
+    /// time mode runs it (lockstep), and the simulation waits for the client.
     pub realtime: bool,
     /// Real time: a step that starts later than this after its due time is a missed deadline.
     pub deadline_tolerance: Duration,
@@ -318,8 +319,9 @@ impl Server {
         let mut buf = vec![0u8; 4096];
         let mut replies = Vec::new();
         let mut last_byte = Instant::now();
-        // Real time: step k (counted from the start) is due at start + k·dt.
+        // Real time: step k (counted from the first byte a client sent) is due at clock + k·dt.
         let mut due_steps: u64 = 0;
+        let mut clock: Option<Instant> = None;
         let result = loop {
             if stop() {
                 report.stopped = true;
@@ -332,11 +334,11 @@ impl Server {
                 break Ok(());
             }
             let mut timeout = Duration::from_millis(50);
-            if options.realtime {
+            if let (true, Some(clock)) = (options.realtime, clock) {
                 // At most a few steps per turn, so that a simulation slower than real time still serves the bus.
                 let mut failed = None;
                 for _ in 0..8 {
-                    let due = start + Duration::from_secs_f64((due_steps + 1) as f64 * dt);
+                    let due = clock + Duration::from_secs_f64((due_steps + 1) as f64 * dt);
                     let now = Instant::now();
                     if now < due {
                         break;
@@ -355,7 +357,7 @@ impl Server {
                 if let Some(e) = failed {
                     break Err(e.into());
                 }
-                let due = start + Duration::from_secs_f64((due_steps + 1) as f64 * dt);
+                let due = clock + Duration::from_secs_f64((due_steps + 1) as f64 * dt);
                 timeout = due.saturating_duration_since(Instant::now());
             }
             if bus.pending() > 0 {
@@ -376,6 +378,7 @@ impl Server {
             }
             let arrived = Instant::now();
             last_byte = arrived;
+            clock.get_or_insert(arrived);
             report.bytes_in += input as u64;
             replies.clear();
             let r = bus.receive(sim, &buf[..input], &mut replies);

@@ -36,8 +36,8 @@ pub struct ServeArgs {
     /// The servos' firmware: Dynamixel Protocol 1 or 2.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
     pub protocol: u8,
-    /// Real time: the simulation runs on the wall clock (missed deadlines are counted). Default: lockstep,
-    /// the simulation advances --cycle-steps steps per bus cycle.
+    /// Real time: the simulation runs on the wall clock from the first byte a client sends (missed deadlines
+    /// are counted). Default: lockstep, the simulation advances --cycle-steps steps per bus cycle.
     #[arg(long)]
     pub realtime: bool,
     /// Lockstep: simulation steps per bus cycle, 1..=10000 (8 × 1 ms: the Darwin-OP framework's cycle).
