@@ -193,6 +193,9 @@ pub enum SimError {
     /// ([`crate::SimOptions::fixed_base`]).
     #[error("{0}: the base is fixed to the world (SimOptions::fixed_base)")]
     FixedBase(&'static str),
+    /// A ball operation on a simulation whose scene has no ball ([`crate::SceneOptions::ball`] is `None`).
+    #[error("{0}: the scene has no ball (SimOptions::scene.ball is None)")]
+    NoBall(&'static str),
     /// A state (or its bytes) that does not belong to this model, or corrupt state bytes.
     #[error("state does not fit this simulation: {0}")]
     StateMismatch(String),

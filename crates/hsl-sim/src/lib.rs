@@ -60,6 +60,10 @@
 //! - **State** ([`SimState`]): [`Sim::state`] / [`Sim::set_state`], `Clone` and
 //!   [`SimState::to_bytes`] / [`Sim::from_state_bytes`] continue bit for bit; joint and base state
 //!   get/set, checked and atomic; a fixed base ([`SimOptions::fixed_base`], [`Model::with_options`]).
+//! - **The world** ([`field`], [`SimOptions::scene`]): the flat floor (default) or a RoboCup KidSize field of
+//!   artificial turf (the rules' dimensions, turf friction, lines drawn, goals as colliders on request), and a ball
+//!   (a hollow sphere with rolling resistance, [`ball`]) that the robot can kick: [`Sim::ball_state`],
+//!   [`Sim::set_ball_state`], in the state, recorded on `/ball` and in `/tf` and `/scene`.
 //! - **Forces** ([`wrench`]): [`Sim::apply_wrench`] (world or body axes, at a point, for a duration),
 //!   [`Sim::apply_impulse`], [`Sim::active_wrenches`].
 //! - **Recording**: [`Sim::attach_recorder`] with the [`record`] module's MCAP [`Recorder`] (ROS 2
@@ -133,12 +137,14 @@
 //!   on is [`SimError::SelfCollisionLimit`] (turn it off for such robots).
 #![warn(missing_docs)]
 
+pub mod ball;
 pub mod bus;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod description;
 mod error;
 mod fall;
+pub mod field;
 pub mod load_options;
 pub mod model;
 pub mod scenario;
@@ -153,10 +159,12 @@ pub mod walk;
 pub mod world;
 pub mod wrench;
 
+pub use ball::BallState;
 pub use config::Side;
 pub use description::RobotDescription;
 pub use error::SimError;
 pub use fall::FallDetector;
+pub use field::{BallOptions, FieldDimensions, FieldOptions, Ground, SceneOptions};
 pub use load_options::{LoadLimits, LoadOptions};
 pub use model::{JointParams, Model, SimOptions};
 pub use sim::{BodyRef, JointDrive, JointRef, JointState, Sim};

@@ -89,6 +89,9 @@ pub struct SimOptions {
     pub servo_model: ServoModelKind,
     /// Servo supply voltage [V]; `None`: the configuration's `servo_common.supply_voltage` (12 V).
     pub supply_voltage: Option<f64>,
+    /// The world around the robot: the ground (flat floor or RoboCup field) and an optional ball
+    /// ([`crate::field`]). Default: the flat floor, no ball.
+    pub scene: crate::field::SceneOptions,
 }
 
 impl Default for SimOptions {
@@ -113,6 +116,7 @@ impl Default for SimOptions {
             sensor_noise: true,
             servo_model: ServoModelKind::Identified,
             supply_voltage: None,
+            scene: crate::field::SceneOptions::default(),
         }
     }
 }
@@ -184,6 +188,7 @@ impl SimOptions {
                 "0 < supply voltage <= 100 V",
             )?;
         }
+        self.scene.validate()?;
         Ok(())
     }
 

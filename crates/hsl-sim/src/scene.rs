@@ -109,11 +109,101 @@ const BUILTIN_MESHES: [(&str, &[u8]); 20] = meshes!(
     "Right_Thigh.STL",
 );
 
-/// The scene of a model: its robot ([`robot_entities`]) and the floor ([`floor_entity`]).
+/// The scene of a model: its robot ([`robot_entities`]), the ground (the floor, [`floor_entity`], or the field,
+/// [`field_entities`]) and the ball ([`ball_entity`]) if it has one.
 pub fn scene_of(model: &Model) -> Vec<SceneEntity> {
     let mut scene = robot_entities(&model.description);
-    scene.push(floor_entity());
+    match model.options.scene.field_options() {
+        None => scene.push(floor_entity()),
+        Some(f) => scene.extend(field_entities(f)),
+    }
+    if let Some(b) = &model.options.scene.ball {
+        scene.push(ball_entity(b));
+    }
     scene
+}
+
+/// The TF frame of the ball (`world` → `ball` in `/tf`).
+pub const BALL_FRAME: &str = "ball";
+
+/// The field in the `world` frame: `field/turf` (the carpet, field plus border strip, its top at z = 0),
+/// `field/lines` (flat boxes 1 mm above the turf, [`crate::field::line_segments`]) and, with goals, `field/goals`
+/// (posts and crossbars white, nets translucent, [`crate::field::goal_parts`]).
+pub fn field_entities(f: &crate::field::FieldOptions) -> Vec<SceneEntity> {
+    use crate::field::{LINE_COLOR, NET_COLOR, TURF_COLOR, goal_parts, line_segments};
+    let d = &f.dimensions;
+    let [hx, hy] = d.carpet_half_extents();
+    let mut out = vec![SceneEntity {
+        id: "field/turf".into(),
+        frame_id: "world".into(),
+        primitives: vec![ScenePrimitive {
+            pose: Pose::from_translation(Vector::new(0.0, 0.0, -0.005)),
+            geometry: SceneGeometry::Box {
+                size: [2.0 * hx, 2.0 * hy, 0.01],
+            },
+            color: TURF_COLOR,
+        }],
+    }];
+    let lines = line_segments(d)
+        .into_iter()
+        .map(|(c, size, yaw)| ScenePrimitive {
+            pose: Pose::from_parts(
+                Vector::new(c[0], c[1], 0.0005),
+                rapier3d_f64::math::Rotation::from_rotation_z(yaw),
+            ),
+            geometry: SceneGeometry::Box {
+                size: [size[0], size[1], 0.001],
+            },
+            color: LINE_COLOR,
+        })
+        .collect();
+    out.push(SceneEntity {
+        id: "field/lines".into(),
+        frame_id: "world".into(),
+        primitives: lines,
+    });
+    if f.goals {
+        let parts = goal_parts(d)
+            .into_iter()
+            .map(|g| ScenePrimitive {
+                pose: Pose::from_translation(Vector::from_array(g.centre)),
+                geometry: SceneGeometry::Box { size: g.size },
+                color: if g.kind == "net" {
+                    NET_COLOR
+                } else {
+                    LINE_COLOR
+                },
+            })
+            .collect();
+        out.push(SceneEntity {
+            id: "field/goals".into(),
+            frame_id: "world".into(),
+            primitives: parts,
+        });
+    }
+    out
+}
+
+/// The ball, locked to the [`BALL_FRAME`]: a white sphere with a dark patch on its equator, so that its rolling shows.
+pub fn ball_entity(b: &crate::field::BallOptions) -> SceneEntity {
+    SceneEntity {
+        id: "ball".into(),
+        frame_id: BALL_FRAME.into(),
+        primitives: vec![
+            ScenePrimitive {
+                pose: Pose::IDENTITY,
+                geometry: SceneGeometry::Sphere { radius: b.radius },
+                color: [0.97, 0.97, 0.97, 1.0],
+            },
+            ScenePrimitive {
+                pose: Pose::from_translation(Vector::new(0.0, b.radius * 0.8, 0.0)),
+                geometry: SceneGeometry::Sphere {
+                    radius: b.radius * 0.3,
+                },
+                color: [0.05, 0.05, 0.05, 1.0],
+            },
+        ],
+    }
 }
 
 /// The robot's entities: the built-in robot's CAD meshes ([`builtin_robot_entities`]) when `desc` is the built-in

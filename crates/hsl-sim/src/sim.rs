@@ -6,6 +6,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d_f64::prelude::*;
 
+use crate::ball::BallState;
 use crate::description::JointKind;
 use crate::model::Model;
 use crate::record::Recorder;
@@ -304,6 +305,10 @@ impl Sim {
             self.servos.update(t, &states, &mut self.drives);
             self.apply_drives();
             crate::wrench::apply(&mut self.world, &self.wrenches, self.steps, self.substep, h);
+            if let (Some(b), Some(opts)) = (&self.world.ball, &self.model.options.scene.ball) {
+                let ground = self.world.floor;
+                crate::ball::apply_rolling_resistance(&mut self.world.physics, b, ground, opts, h);
+            }
             let w = &mut self.world.physics;
             w.physics_pipeline.step(
                 w.gravity,
@@ -460,6 +465,23 @@ impl Sim {
                     time,
                     what: "body",
                     name: self.model.description.bodies[i].name.clone(),
+                    detail: format!(
+                        "velocity {:.3e} m/s, angular velocity {:.3e} rad/s, position {:?} m",
+                        v.length(),
+                        w.length(),
+                        p
+                    ),
+                });
+            }
+        }
+        if let Some(b) = &self.world.ball {
+            let rb = &self.world.physics.bodies[b.body];
+            let (v, w, p) = (rb.linvel(), rb.angvel(), rb.position().translation);
+            if !(v.is_finite() && w.is_finite() && p.is_finite()) || v.length() > o.max_body_speed {
+                return Err(SimError::Diverged {
+                    time,
+                    what: "body",
+                    name: "ball".into(),
                     detail: format!(
                         "velocity {:.3e} m/s, angular velocity {:.3e} rad/s, position {:?} m",
                         v.length(),
@@ -954,6 +976,87 @@ impl Sim {
     /// Removes every wrench.
     pub fn clear_wrenches(&mut self) {
         self.wrenches.clear();
+    }
+
+    /// Whether the scene has a ball ([`crate::SceneOptions::ball`]).
+    pub fn has_ball(&self) -> bool {
+        self.world.ball.is_some()
+    }
+
+    /// The ball's position [m], velocity [m/s] and angular velocity [rad/s] (world frame); a scene without a ball
+    /// is [`SimError::NoBall`].
+    pub fn ball_state(&self) -> Result<BallState, SimError> {
+        let b = self.world.ball.ok_or(SimError::NoBall("ball_state"))?;
+        let rb = &self.world.physics.bodies[b.body];
+        Ok(BallState {
+            position: rb.position().translation,
+            velocity: rb.linvel(),
+            angular_velocity: rb.angvel(),
+        })
+    }
+
+    /// `world_from_ball`: the ball's centre and orientation; [`SimError::NoBall`] without a ball.
+    pub fn ball_pose(&self) -> Result<Pose, SimError> {
+        let b = self.world.ball.ok_or(SimError::NoBall("ball_pose"))?;
+        Ok(*self.world.physics.bodies[b.body].position())
+    }
+
+    /// Sets the ball's position [m], velocity [m/s] and angular velocity [rad/s] (world frame), its orientation
+    /// kept. Errors: no ball ([`SimError::NoBall`]), a non-finite component ([`SimError::NotFinite`]), a centre
+    /// below the ground by more than 1 cm of its radius or more than [`crate::field::GROUND_HALF_EXTENT`] from the
+    /// origin, or a speed above [`crate::SimOptions::max_body_speed`] ([`SimError::InvalidParameter`]); nothing
+    /// changes on an error. A ball put on the robot's bodies is pushed out by the contacts on the next step.
+    pub fn set_ball_state(&mut self, state: &BallState) -> Result<(), SimError> {
+        let b = self.world.ball.ok_or(SimError::NoBall("set_ball_state"))?;
+        let r = self
+            .model
+            .options
+            .scene
+            .ball
+            .as_ref()
+            .map_or(0.0, |o| o.radius);
+        for (what, v) in [
+            ("ball position [m]", state.position),
+            ("ball velocity [m/s]", state.velocity),
+            ("ball angular velocity [rad/s]", state.angular_velocity),
+        ] {
+            if let Some(x) = v.to_array().into_iter().find(|x| !x.is_finite()) {
+                return Err(SimError::NotFinite {
+                    what: format!("{what} {v:?}"),
+                    value: x,
+                });
+            }
+        }
+        let p = state.position;
+        if p.z < r - 0.01 {
+            return Err(SimError::InvalidParameter {
+                name: "ball centre height z [m]",
+                value: p.z,
+                reason: "at least the ball's radius minus 1 cm (the ball above the ground)",
+            });
+        }
+        let half = crate::field::GROUND_HALF_EXTENT;
+        if p.x.abs() > half || p.y.abs() > half {
+            return Err(SimError::InvalidParameter {
+                name: "ball position x or y [m]",
+                value: p.x.abs().max(p.y.abs()),
+                reason: "within 50 m of the origin (on the ground)",
+            });
+        }
+        let speed = state.velocity.length();
+        if speed > self.model.options.max_body_speed {
+            return Err(SimError::InvalidParameter {
+                name: "ball speed [m/s]",
+                value: speed,
+                reason: "at most SimOptions::max_body_speed",
+            });
+        }
+        let rb = &mut self.world.physics.bodies[b.body];
+        let rotation = rb.position().rotation;
+        rb.set_position(Pose::from_parts(p, rotation), true);
+        rb.set_linvel(state.velocity, true);
+        rb.set_angvel(state.angular_velocity, true);
+        Ok(())
     }
 
     /// `world_from_link` of any URDF link by name; an unknown name is [`SimError::UnknownBody`].

@@ -13,8 +13,12 @@ pub struct World {
     pub bodies: Vec<RigidBodyHandle>,
     /// Colliders of each body.
     pub colliders: Vec<Vec<ColliderHandle>>,
-    /// The floor collider.
+    /// The ground's collider (the floor, or the field's turf: [`crate::field::Ground`]).
     pub floor: ColliderHandle,
+    /// The goals' colliders (posts, crossbars, nets), empty without goals.
+    pub goals: Vec<ColliderHandle>,
+    /// The ball, if the scene has one.
+    pub ball: Option<crate::ball::BallHandles>,
     /// The multibody joint handle of each model joint.
     pub joints: Vec<MultibodyJointHandle>,
     /// Generalised-coordinate index (into the multibody's velocity vector) of each model joint.
@@ -149,12 +153,20 @@ impl World {
         ip.contact_softness =
             SpringCoefficients::new(o.self_contact_frequency, o.contact_damping_ratio);
 
-        // Floor: a large fixed box whose top face is z = 0.
+        // Floor: a large fixed box whose top face is z = 0. The field's turf is the same box with the turf's
+        // friction, combined by `Max` so that a pair's coefficient is the turf's (crate::field::TURF_FRICTION).
         let floor_rb = physics
             .bodies
             .insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.5)));
-        let floor_col = ColliderBuilder::cuboid(50.0, 50.0, 0.5)
-            .friction(model.friction)
+        let half = crate::field::GROUND_HALF_EXTENT;
+        let field = o.scene.field_options().copied();
+        let (friction, rule) = match &field {
+            Some(f) => (f.friction, CoefficientCombineRule::Max),
+            None => (model.friction, CoefficientCombineRule::Average),
+        };
+        let floor_col = ColliderBuilder::cuboid(half, half, 0.5)
+            .friction(friction)
+            .friction_combine_rule(rule)
             .restitution(0.0)
             .collision_groups(InteractionGroups::new(
                 Group::GROUP_32,
@@ -265,11 +277,23 @@ impl World {
             let (mb, _) = physics.multibody_joints.get_mut(*h).expect("joint exists");
             mb.set_self_contacts_enabled(model.options.self_collision);
         }
+        // The scene's objects after the robot, so that a floor without them builds the world as before.
+        let goals = match &field {
+            Some(f) if f.goals => crate::field::insert_goals(&mut physics, f, floor_rb),
+            _ => Vec::new(),
+        };
+        let ball = o
+            .scene
+            .ball
+            .as_ref()
+            .map(|b| crate::ball::insert(&mut physics, b));
         World {
             physics,
             bodies,
             colliders,
             floor,
+            goals,
+            ball,
             joints,
             dof,
             link_ids,
@@ -303,6 +327,8 @@ impl World {
             bodies: self.bodies.clone(),
             colliders: self.colliders.clone(),
             floor: self.floor,
+            goals: self.goals.clone(),
+            ball: self.ball,
             joints: self.joints.clone(),
             dof: self.dof.clone(),
             link_ids: self.link_ids.clone(),

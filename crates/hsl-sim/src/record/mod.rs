@@ -34,6 +34,7 @@
 //! | `/tf_static` | tf2_msgs/TFMessage | attach (latched) | the fixed frames (imu, soles, ...) relative to their link |
 //! | `/robot_description` | std_msgs/String | attach (latched) | the URDF text |
 //! | `/external_wrench` | geometry_msgs/WrenchStamped | when applied | reserved for external pushes: force [N] and torque [N m] on the body named in `header.frame_id`, in that body's frame about its origin ([`Recorder::write_external_wrench`]); declared on the first push |
+//! | `/ball` | nav_msgs/Odometry | sample | **truth**, scenes with a ball: the ball's pose in `world` (child frame `ball`, also in `/tf`), its velocity [m/s] and angular velocity [rad/s] in the ball frame, as Odometry defines them ([`Recorder::write_ball`]) |
 //! | `/walk/plan` | sensor_msgs/JointState | control tick (`hsl-sim walk`) | **command** and plan of the walking engine: `name` the values of [`crate::walk::PLAN_FIELDS`], `position` their values (the command, the phase and support, the planned centre of mass, ZMP, soles and chest in the engine's odometry frame [m, rad]); written by [`crate::walk::WalkDriver`] |
 //!
 //! A foot whose configured name is not a side (`r_*`/`right*`, `l_*`/`left*`) records under

@@ -59,6 +59,8 @@ pub mod topics {
     /// geometry_msgs/msg/WrenchStamped: external pushes (forces on bodies), one message per push, stamped when
     /// applied; declared on the first push.
     pub const EXTERNAL_WRENCH: &str = "/external_wrench";
+    /// nav_msgs/Odometry: the ball's true pose and twist (scenes with a ball).
+    pub const BALL: &str = "/ball";
 }
 
 /// Which foot a foot topic belongs to: `/foot/right/...`, `/foot/left/...`, or `/foot/<name>/...` for a
@@ -927,6 +929,35 @@ impl Recorder {
         torque: [f64; 3],
     ) -> Result<(), RecordError> {
         self.write_wrench(topics::EXTERNAL_WRENCH, t, body, force, torque)
+    }
+
+    /// `/ball` at recording time `t` [s] (nav_msgs/Odometry, zero covariances: the truth): the ball's pose in
+    /// `world` (`header.frame_id`, `child_frame_id` `ball`), its `velocity` [m/s] and `angular_velocity` [rad/s]
+    /// given in the world frame and written, as nav_msgs/Odometry asks, in the child (ball) frame.
+    pub fn write_ball(
+        &mut self,
+        t: f64,
+        position: [f64; 3],
+        rotation_xyzw: [f64; 4],
+        velocity: [f64; 3],
+        angular_velocity: [f64; 3],
+    ) -> Result<(), RecordError> {
+        let topic = topics::BALL;
+        let ns = self.stamp(topic, t)?;
+        let [x, y, z, w] = rotation_xyzw;
+        let ball_from_world = rapier3d_f64::math::Rotation::from_xyzw(x, y, z, w).inverse();
+        let in_ball =
+            |v: [f64; 3]| (ball_from_world * rapier3d_f64::math::Vector::from_array(v)).to_array();
+        let mut c = CdrWriter::new();
+        c.header(ns, "world");
+        c.string(crate::scene::BALL_FRAME);
+        c.vector3(position);
+        c.quaternion_xyzw(rotation_xyzw);
+        c.f64_array(&[0.0; 36]);
+        c.vector3(in_ball(velocity));
+        c.vector3(in_ball(angular_velocity));
+        c.f64_array(&[0.0; 36]);
+        self.write(topic, MessageType::Odometry, ns, c.as_bytes())
     }
 
     fn write_tf_on(

@@ -46,6 +46,16 @@ pub enum MessageType {
     DiagnosticStatus,
     /// diagnostic_msgs/msg/DiagnosticArray
     DiagnosticArray,
+    /// geometry_msgs/msg/Pose
+    Pose,
+    /// geometry_msgs/msg/PoseWithCovariance
+    PoseWithCovariance,
+    /// geometry_msgs/msg/Twist
+    Twist,
+    /// geometry_msgs/msg/TwistWithCovariance
+    TwistWithCovariance,
+    /// nav_msgs/msg/Odometry
+    Odometry,
 }
 
 impl MessageType {
@@ -73,6 +83,11 @@ impl MessageType {
             MessageType::KeyValue => ("diagnostic_msgs", "KeyValue"),
             MessageType::DiagnosticStatus => ("diagnostic_msgs", "DiagnosticStatus"),
             MessageType::DiagnosticArray => ("diagnostic_msgs", "DiagnosticArray"),
+            MessageType::Pose => ("geometry_msgs", "Pose"),
+            MessageType::PoseWithCovariance => ("geometry_msgs", "PoseWithCovariance"),
+            MessageType::Twist => ("geometry_msgs", "Twist"),
+            MessageType::TwistWithCovariance => ("geometry_msgs", "TwistWithCovariance"),
+            MessageType::Odometry => ("nav_msgs", "Odometry"),
         }
     }
 
@@ -140,6 +155,20 @@ impl MessageType {
             MessageType::DiagnosticArray => {
                 "std_msgs/Header header\ndiagnostic_msgs/DiagnosticStatus[] status\n"
             }
+            MessageType::Pose => {
+                "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n"
+            }
+            MessageType::PoseWithCovariance => "geometry_msgs/Pose pose\nfloat64[36] covariance\n",
+            MessageType::Twist => "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n",
+            MessageType::TwistWithCovariance => {
+                "geometry_msgs/Twist twist\nfloat64[36] covariance\n"
+            }
+            MessageType::Odometry => concat!(
+                "std_msgs/Header header\n",
+                "string child_frame_id\n",
+                "geometry_msgs/PoseWithCovariance pose\n",
+                "geometry_msgs/TwistWithCovariance twist\n"
+            ),
         }
     }
 
@@ -168,6 +197,11 @@ impl MessageType {
             M::PointStamped => &[M::Header, M::Point],
             M::DiagnosticStatus => &[M::KeyValue],
             M::DiagnosticArray => &[M::Header, M::DiagnosticStatus],
+            M::Pose => &[M::Point, M::Quaternion],
+            M::PoseWithCovariance => &[M::Pose],
+            M::Twist => &[M::Vector3],
+            M::TwistWithCovariance => &[M::Twist],
+            M::Odometry => &[M::Header, M::PoseWithCovariance, M::TwistWithCovariance],
         }
     }
 }

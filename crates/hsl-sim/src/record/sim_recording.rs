@@ -295,6 +295,19 @@ impl SimRecording {
                 parent_from_child,
             ));
         }
+        // The ball: its pose in /tf (for the scene's ball entity) and its state on /ball.
+        if let Ok(b) = sim.ball_state() {
+            let pose = sim.ball_pose().expect("a sim with a ball state has a ball");
+            tf.push(transform_record("world", crate::scene::BALL_FRAME, pose));
+            let q = pose.rotation;
+            rec.write_ball(
+                t,
+                b.position.to_array(),
+                [q.x, q.y, q.z, q.w],
+                b.velocity.to_array(),
+                b.angular_velocity.to_array(),
+            )?;
+        }
         rec.write_tf(t, &tf)?;
         Ok(())
     }
