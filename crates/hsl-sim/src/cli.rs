@@ -132,6 +132,9 @@ pub struct Args {
     /// Exact sensor readings: no noise, no bias (the noise is on by default).
     #[arg(long)]
     pub exact_sensors: bool,
+    /// The scene: floor or field, goals, ball.
+    #[command(flatten)]
+    pub scene: SceneArgs,
 }
 
 fn parse_scenario(s: &str) -> Result<ScenarioKind, String> {
@@ -153,6 +156,67 @@ fn parse_in(s: &str, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
     } else {
         Err(format!("{v} {unit} is outside {lo}..={hi} {unit}"))
     }
+}
+
+/// `--field [--goals] [--ball X,Y] [--ball-size N]`: the scene of `stand`/`squat`/... and `walk`
+/// ([`crate::SceneOptions`]).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct SceneArgs {
+    /// Stand on a RoboCup KidSize field of artificial turf (9 m x 6 m, the robot on the centre mark facing +x)
+    /// instead of the flat floor.
+    #[arg(long)]
+    pub field: bool,
+    /// Goals (posts, crossbars and nets as colliders) at both ends of the field.
+    #[arg(long, requires = "field")]
+    pub goals: bool,
+    /// A ball resting at X,Y [m] (world = field frame: origin the centre mark, x towards the goal ahead).
+    #[arg(long, value_name = "X,Y", value_parser = parse_ball, allow_hyphen_values = true)]
+    pub ball: Option<[f64; 2]>,
+    /// The ball's FIFA size, 1..=5 (1: r 0.07 m, 0.205 kg; 5: r 0.1125 m, 0.43 kg).
+    #[arg(long, default_value_t = 1, requires = "ball",
+          value_parser = clap::value_parser!(u8).range(1..=5))]
+    pub ball_size: u8,
+}
+
+impl SceneArgs {
+    /// The scene these flags ask for; a ball off the ground is an error naming the flag.
+    pub fn scene(&self) -> Result<crate::SceneOptions, String> {
+        let mut s = if self.field {
+            crate::SceneOptions::field(self.goals, None)
+        } else {
+            crate::SceneOptions::default()
+        };
+        if let Some(p) = self.ball {
+            s.ball =
+                Some(crate::BallOptions::fifa_size(self.ball_size, p).map_err(|e| e.to_string())?);
+        }
+        s.validate().map_err(|e| match self.ball {
+            Some([x, y]) => format!("--ball {x},{y}: {e}"),
+            None => e.to_string(),
+        })?;
+        Ok(s)
+    }
+}
+
+/// `X,Y`: two finite numbers [m].
+fn parse_ball(s: &str) -> Result<[f64; 2], String> {
+    let bad = || format!("`{s}` is not X,Y (two numbers in metres, e.g. 0.3,-0.05)");
+    let (x, y) = s.split_once(',').ok_or_else(bad)?;
+    let num = |t: &str| t.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+    match (num(x), num(y)) {
+        (Some(x), Some(y)) => Ok([x, y]),
+        _ => Err(bad()),
+    }
+}
+
+/// The line the summaries add for a ball: where it ended and where it started [m].
+fn ball_line(sim: &Sim) -> Option<String> {
+    let b = sim.ball_state().ok()?;
+    let start = sim.model().options.scene.ball?.position;
+    Some(format!(
+        "ball               {:.3} {:.3} m (started at {:.3} {:.3} m)",
+        b.position.x, b.position.y, start[0], start[1]
+    ))
 }
 
 fn parse_voltage(s: &str) -> Result<f64, String> {
@@ -260,6 +324,8 @@ pub struct Summary {
     pub interrupted: Option<i32>,
     /// Recording file and message count.
     pub recording: Option<(PathBuf, u64)>,
+    /// The ball's line of the summary (`None` without a ball).
+    pub ball: Option<String>,
 }
 
 /// The name of a signal the binary handles.
@@ -295,6 +361,9 @@ impl std::fmt::Display for Summary {
             "worst tracking     {:.4} rad ({})",
             self.worst_tracking.0, self.worst_tracking.1
         )?;
+        if let Some(b) = &self.ball {
+            writeln!(f, "{b}")?;
+        }
         if let Some(sig) = self.interrupted {
             writeln!(f, "interrupted        yes ({})", signal_name(sig))?;
         }
@@ -326,6 +395,7 @@ pub fn run(args: &Args, stop: &AtomicI32) -> anyhow::Result<Summary> {
         servo_model: args.servo_model,
         supply_voltage: args.supply_voltage,
         sensor_noise: !args.exact_sensors,
+        scene: args.scene.scene().map_err(anyhow::Error::msg)?,
         ..SimOptions::default()
     };
     let model: Arc<Model> = match &args.urdf {
@@ -420,6 +490,7 @@ pub fn run(args: &Args, stop: &AtomicI32) -> anyhow::Result<Summary> {
         worst_tracking: worst,
         interrupted,
         recording,
+        ball: ball_line(&sim),
     })
 }
 

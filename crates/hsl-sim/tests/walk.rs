@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use hsl_motion::{Gait, WalkCommand};
-use hsl_sim::Sim;
 use hsl_sim::walk::{CommandSchedule, WalkDriver, WalkOptions, WalkSummary};
+use hsl_sim::{Model, SceneOptions, Sim, SimOptions};
 
 const BIN: &str = env!("CARGO_BIN_EXE_hsl-sim");
 
@@ -76,6 +76,57 @@ fn darwin_walks_10_m_straight_at_0_4_m_s_and_1_m_backwards_on_seed_0() {
     assert!(s.heading_error.abs() <= 10f64.to_radians(), "{s}");
 }
 
+/// A walk of `gait` (seed 1, default options) on the KidSize turf field (goals on, a ball 2 m to the side) or on the flat floor.
+fn walk_on(turf: bool, gait: Gait, command: WalkCommand, seconds: f64) -> WalkSummary {
+    let scene = if turf {
+        SceneOptions::field(true, Some([0.0, 2.0]))
+    } else {
+        SceneOptions::default()
+    };
+    let model = Model::builtin(SimOptions {
+        scene,
+        ..SimOptions::default()
+    })
+    .unwrap();
+    let mut sim = Sim::new(model, 1).unwrap();
+    let options = WalkOptions {
+        gait,
+        ..WalkOptions::default()
+    };
+    let mut w = WalkDriver::new(&mut sim, &options, CommandSchedule::constant(command)).unwrap();
+    w.run_for(&mut sim, seconds).unwrap();
+    w.summary(&sim)
+}
+
+#[test]
+fn both_gaits_walk_on_the_turf_field() {
+    for gait in [Gait::Darwin, Gait::Zmp] {
+        let c = WalkCommand::walk(0.3, 0.0, 0.0);
+        let turf = walk_on(true, gait, c, 4.0);
+        let floor = walk_on(false, gait, c, 4.0);
+        println!("turf\n{turf}floor\n{floor}");
+        assert_eq!(floor.fell_at, None, "{floor}");
+        assert_eq!(turf.fell_at, None, "{turf}");
+        let (lo, hi) = match gait {
+            Gait::Darwin => BAND_DARWIN,
+            _ => BAND_ZMP,
+        };
+        assert!(
+            (lo..=hi).contains(&turf.displacement[0]),
+            "{gait:?}: forward {} m on turf\n{turf}",
+            turf.displacement[0]
+        );
+        assert!(turf.lateral_drift.abs() < 0.15, "{turf}");
+        assert!(turf.heading_error.abs() < 10f64.to_radians(), "{turf}");
+    }
+}
+
+/// Forward distance bands of the 4 s turf walks at 0.3 m/s, seed 1 [m]. Measured: Darwin 1.165 m on the turf
+/// (1.193 m on the floor), ZMP 0.904 m (0.910 m), the plans 1.063 m and 0.798 m. A gait that slips on the turf or
+/// shuffles in place covers far less, one that runs away far more.
+const BAND_DARWIN: (f64, f64) = (1.0, 1.35);
+const BAND_ZMP: (f64, f64) = (0.75, 1.05);
+
 #[test]
 fn a_seed_gives_one_summary() {
     let options = WalkOptions {
@@ -118,11 +169,29 @@ fn bad_flags_are_usage_errors_naming_the_flag() {
         (&["--settle", "0"], "--settle"),
         (&["--commands", "c.txt", "--vx", "0.1"], "--vx"),
         (&["--record-rate", "0"], "--record-rate"),
+        (&["--goals"], "--field"),
+        (&["--field", "--ball", "1"], "--ball"),
+        (&["--field", "--ball", "x,0"], "--ball"),
+        (&["--ball-size", "5"], "--ball"),
+        (
+            &["--field", "--ball", "0,0", "--ball-size", "6"],
+            "--ball-size",
+        ),
     ] {
         let (code, err) = fails(args);
         assert_eq!(code, 2, "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn a_ball_off_the_field_is_an_error_naming_the_flag() {
+    let (code, err) = fails(&["--field", "--ball", "9,0", "--seconds", "0.1"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("--ball 9,0") && err.contains("ball x"),
+        "{err}"
+    );
 }
 
 #[test]

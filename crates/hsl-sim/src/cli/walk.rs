@@ -21,7 +21,7 @@ use crate::walk::{
 use crate::{Model, Recorder, Sim, SimOptions};
 
 /// `hsl-sim walk [--vx M/S] [--vy M/S] [--yaw-rate RAD/S | --commands FILE] [--seconds S] [--gait darwin|zmp]
-/// [--params FILE] [--p-gain N] [--record FILE] [--seed N]`.
+/// [--params FILE] [--p-gain N] [--record FILE] [--seed N] [--field [--goals]] [--ball X,Y [--ball-size N]]`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct WalkArgs {
     /// Forward velocity [m/s], -2..=2 (the engine's limits, walk.toml, bound it further).
@@ -77,6 +77,9 @@ pub struct WalkArgs {
     /// Exact sensor readings: no noise, no bias.
     #[arg(long)]
     pub exact_sensors: bool,
+    /// The scene: floor or field, goals, ball.
+    #[command(flatten)]
+    pub scene: super::SceneArgs,
 }
 
 fn parse_speed(s: &str) -> Result<f64, String> {
@@ -112,11 +115,16 @@ pub struct WalkReport {
     pub interrupted: Option<i32>,
     /// Recording file and message count.
     pub recording: Option<(PathBuf, u64)>,
+    /// The ball's line of the summary (`None` without a ball).
+    pub ball: Option<String>,
 }
 
 impl std::fmt::Display for WalkReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}", self.walk)?;
+        if let Some(b) = &self.ball {
+            writeln!(f, "{b}")?;
+        }
         match self.gyro_center {
             Some(c) => writeln!(
                 f,
@@ -173,6 +181,7 @@ pub fn walk(args: &WalkArgs, stop: &AtomicI32) -> anyhow::Result<WalkReport> {
     let options = SimOptions {
         servo_model: args.servo_model,
         sensor_noise: !args.exact_sensors,
+        scene: args.scene.scene().map_err(anyhow::Error::msg)?,
         ..SimOptions::default()
     };
     let model = Model::builtin(options).context("cannot load the robot")?;
@@ -238,5 +247,6 @@ pub fn walk(args: &WalkArgs, stop: &AtomicI32) -> anyhow::Result<WalkReport> {
         wall,
         interrupted,
         recording,
+        ball: super::ball_line(&sim),
     })
 }
