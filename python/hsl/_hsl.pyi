@@ -228,6 +228,10 @@ class UnknownBodyError(SimError, LookupError):
 class FixedBaseError(SimError):
     """An operation on the free base of a simulation made with ``fixed_base=True``."""
 
+class NoBallError(SimError, LookupError):
+    """A ball operation on a Sim whose scene has no ball (``Sim(ball=(x, y))`` adds one); ``Sim.has_ball`` tells
+    beforehand."""
+
 class StateMismatchError(SimError, ValueError):
     """State bytes of another model (URDF, configuration or options), or corrupt state bytes."""
 
@@ -640,11 +644,24 @@ class Sim:
     """
 
     def __init__(
-        self, seed: int = 0, dt: Optional[float] = None, noise: bool = True, fixed_base: bool = False
+        self,
+        seed: int = 0,
+        dt: Optional[float] = None,
+        noise: bool = True,
+        fixed_base: bool = False,
+        field: bool = False,
+        goals: bool = False,
+        ball: Optional[Sequence[float]] = None,
+        ball_size: int = 1,
     ) -> None:
         """The built-in robot; ``seed`` seeds the sensor noise; ``dt`` the timestep [s] (default
         the model's); ``noise=False`` gives exact sensor readings (no noise, no bias);
-        ``fixed_base=True`` holds the chest fixed in the world (bench tests)."""
+        ``fixed_base=True`` holds the chest fixed in the world (bench tests). ``field=True`` stands it on
+        the centre mark of a RoboCup KidSize field of artificial turf (9 m x 6 m, facing +x; the world
+        frame is the field's: origin at the centre mark), ``goals=True`` adds both goals (colliders),
+        ``ball=(x, y)`` a FIFA ball of ``ball_size`` (1..=5; 1: r 0.07 m, 0.205 kg) resting there [m]
+        (on the floor too). ``goals`` without ``field`` or a ball of another length is an
+        ArgumentError, a ball off the ground an InvalidParameterError."""
     @staticmethod
     def from_urdf(
         path: _Path,
@@ -653,6 +670,10 @@ class Sim:
         dt: Optional[float] = None,
         noise: bool = True,
         fixed_base: bool = False,
+        field: bool = False,
+        goals: bool = False,
+        ball: Optional[Sequence[float]] = None,
+        ball_size: int = 1,
     ) -> "Sim":
         """A robot from a URDF file and optionally its robot.toml configuration (documented
         defaults otherwise). Raises FileNotFoundError (SimFileNotFoundError) for a missing file and
@@ -830,6 +851,34 @@ class Sim:
     @property
     def encoder_q(self) -> _F64:
         """(n,) encoder readings as angles [rad] (copy)."""
+    @property
+    def has_ball(self) -> bool:
+        """Whether the scene has a ball; without one the ``ball_*`` properties and ``set_ball`` raise
+        NoBallError."""
+    @property
+    def field(self) -> bool:
+        """Whether the robot stands on the RoboCup field (``Sim(field=True)``) rather than the flat floor."""
+    @property
+    def ball_position(self) -> _F64:
+        """(3,) the ball's centre, world (= field) frame [m] (copy). NoBallError without a ball."""
+    @property
+    def ball_velocity(self) -> _F64:
+        """(3,) the ball's velocity, world frame [m/s] (copy). NoBallError without a ball."""
+    @property
+    def ball_angular_velocity(self) -> _F64:
+        """(3,) the ball's angular velocity, world frame [rad/s] (copy). NoBallError without a ball."""
+    @property
+    def ball_quaternion(self) -> _F64:
+        """(4,) the ball's orientation, quaternion x, y, z, w (copy). NoBallError without a ball."""
+    def set_ball(
+        self,
+        position: Sequence[float],
+        velocity: Sequence[float] = (0.0, 0.0, 0.0),
+        angular_velocity: Sequence[float] = (0.0, 0.0, 0.0),
+    ) -> None:
+        """Puts the ball at ``position`` [m], (x, y) resting on the ground or (x, y, z), with ``velocity``
+        [m/s] and ``angular_velocity`` [rad/s], world frame. NoBallError without a ball, WrongLengthError,
+        SimNonFiniteError, InvalidParameterError (below the ground, too fast); nothing changes on an error."""
     @property
     def has_imu(self) -> bool:
         """Whether the robot has an IMU (a CM730 frame in its configuration); without one the noisy and raw

@@ -41,6 +41,7 @@ EXPECTED = {
     ("sim", "NotFinite"): "SimNonFiniteError",
     ("sim", "UnknownBody"): "UnknownBodyError",
     ("sim", "FixedBase"): "FixedBaseError",
+    ("sim", "NoBall"): "NoBallError",
     ("sim", "StateMismatch"): "StateMismatchError",
     ("sim", "Config.Io"): "ConfigFileNotFoundError",
     ("sim", "Config.Io(other)"): "ConfigIOError",

@@ -147,6 +147,7 @@ exceptions! {
     SimNonFinite = "SimNonFiniteError": Sim, Value, "A NaN or infinite input to the simulator (nothing was changed).";
     UnknownBody = "UnknownBodyError": Sim, Lookup, "A body or link name (or index) that the model does not have.";
     FixedBase = "FixedBaseError": Sim, None, "An operation on the free base of a simulation made with fixed_base=True.";
+    NoBall = "NoBallError": Sim, Lookup, "A ball operation on a Sim whose scene has no ball (`Sim(ball=(x, y))` adds one); `Sim.has_ball` tells beforehand.";
     StateMismatch = "StateMismatchError": Sim, Value, "A state (or state bytes) of another model, or corrupt state bytes.";
     LimitExceeded = "LimitExceededError": Sim, Value, "An input larger than its bound: a file's size, the number of links, XML nodes or joints (nothing was allocated for it).";
     SelfCollisionLimit = "SelfCollisionLimitError": Sim, Value, "Self-collision asked for a robot with more bodies than it supports (31): turn it off.";
@@ -452,6 +453,7 @@ pub fn sim_class(e: &hsl_sim::SimError) -> Exc {
         S::NotFinite { .. } => Exc::SimNonFinite,
         S::UnknownBody(_) => Exc::UnknownBody,
         S::FixedBase(_) => Exc::FixedBase,
+        S::NoBall(_) => Exc::NoBall,
         S::StateMismatch(_) => Exc::StateMismatch,
         S::Kinematics(k) => kin_class(k),
         S::LimitExceeded { .. } => Exc::LimitExceeded,
@@ -856,6 +858,7 @@ pub fn sim_samples() -> Vec<(&'static str, hsl_sim::SimError)> {
         ),
         ("UnknownBody", S::UnknownBody("tail".into())),
         ("FixedBase", S::FixedBase("a wrench on the base")),
+        ("NoBall", S::NoBall("ball_state")),
         ("StateMismatch", S::StateMismatch("another model".into())),
         (
             "LimitExceeded",

@@ -22,14 +22,74 @@ use crate::errors;
 static BUILTIN: PyOnceLock<Arc<Model>> = PyOnceLock::new();
 static BUILTIN_EXACT: PyOnceLock<Arc<Model>> = PyOnceLock::new();
 
-fn options(dt: Option<f64>, noise: bool, fixed_base: bool) -> SimOptions {
+fn options(dt: Option<f64>, noise: bool, fixed_base: bool, scene: &Scene) -> SimOptions {
     let mut o = SimOptions::default();
     if let Some(dt) = dt {
         o.dt = dt;
     }
     o.sensor_noise = noise;
     o.fixed_base = fixed_base;
+    o.scene = scene.options;
     o
+}
+
+/// The scene keywords of `Sim(...)`: `field`, `goals`, `ball` (x, y) or None, `ball_size`.
+#[derive(Clone, Debug, Default)]
+struct Scene {
+    field: bool,
+    goals: bool,
+    ball: Option<[f64; 2]>,
+    ball_size: u8,
+    options: hsl_sim::SceneOptions,
+}
+
+impl Scene {
+    /// The scene of the keywords; `goals` without `field` and a ball of another length than 2 are
+    /// `ArgumentError`s, a ball off the ground or a bad size an `InvalidParameterError`.
+    fn new(
+        py: Python<'_>,
+        field: bool,
+        goals: bool,
+        ball: Option<Vec<f64>>,
+        ball_size: u8,
+    ) -> PyResult<Scene> {
+        if goals && !field {
+            return Err(errors::arg_err("goals=True needs field=True"));
+        }
+        let ball = ball
+            .map(|b| {
+                <[f64; 2]>::try_from(b.as_slice()).map_err(|_| {
+                    errors::arg_err(format!(
+                        "ball: expected (x, y) [m] on the ground, got {} numbers",
+                        b.len()
+                    ))
+                })
+            })
+            .transpose()?;
+        let mut options = if field {
+            hsl_sim::SceneOptions::field(goals, None)
+        } else {
+            hsl_sim::SceneOptions::default()
+        };
+        if let Some(p) = ball {
+            options.ball = Some(
+                hsl_sim::BallOptions::fifa_size(ball_size, p)
+                    .map_err(|e| errors::sim_err(py, &e))?,
+            );
+        }
+        options.validate().map_err(|e| errors::sim_err(py, &e))?;
+        Ok(Scene {
+            field,
+            goals,
+            ball,
+            ball_size,
+            options,
+        })
+    }
+
+    fn is_default(&self) -> bool {
+        self.options == hsl_sim::SceneOptions::default()
+    }
 }
 
 /// How a Sim's model was made: what unpickling rebuilds it from.
@@ -40,15 +100,16 @@ struct Origin {
     dt: Option<f64>,
     noise: bool,
     fixed_base: bool,
+    scene: Scene,
 }
 
 impl Origin {
     /// The model, shared with every other Sim of the default built-in robot.
     fn model(&self, py: Python<'_>) -> PyResult<Arc<Model>> {
-        let o = options(self.dt, self.noise, self.fixed_base);
+        let o = options(self.dt, self.noise, self.fixed_base, &self.scene);
         let r = match &self.urdf {
             Some((path, config)) => py.detach(|| Model::from_urdf(path, config.as_deref(), o)),
-            None if self.dt.is_none() && !self.fixed_base => {
+            None if self.dt.is_none() && !self.fixed_base && self.scene.is_default() => {
                 let cell = if self.noise { &BUILTIN } else { &BUILTIN_EXACT };
                 return cell
                     .get_or_try_init(py, || {
@@ -268,15 +329,22 @@ impl PySim {
 impl PySim {
     /// The built-in MRL-HSL robot. `seed` seeds the sensor noise; `dt` is the timestep [s] (default the
     /// model's); `noise=False` gives exact sensor readings; `fixed_base=True` holds the chest fixed in
-    /// the world (bench tests).
+    /// the world (bench tests). `field=True` puts it on the centre mark of a RoboCup KidSize field of
+    /// artificial turf (facing +x), `goals=True` adds the goals, `ball=(x, y)` a FIFA ball of
+    /// `ball_size` (1..=5) resting there [m].
     #[new]
-    #[pyo3(signature = (seed=None, dt=None, noise=true, fixed_base=false))]
+    #[pyo3(signature = (seed=None, dt=None, noise=true, fixed_base=false, field=false, goals=false, ball=None, ball_size=1))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         seed: Option<&Bound<'_, PyAny>>,
         dt: Option<f64>,
         noise: bool,
         fixed_base: bool,
+        field: bool,
+        goals: bool,
+        ball: Option<Vec<f64>>,
+        ball_size: u8,
     ) -> PyResult<Self> {
         let seed = seed_arg(seed)?;
         let origin = Origin {
@@ -284,6 +352,7 @@ impl PySim {
             dt,
             noise,
             fixed_base,
+            scene: Scene::new(py, field, goals, ball, ball_size)?,
         };
         let sim =
             hsl_sim::Sim::new(origin.model(py)?, seed).map_err(|e| errors::sim_err(py, &e))?;
@@ -293,7 +362,8 @@ impl PySim {
     /// A robot from a URDF file and optionally its robot.toml configuration (the documented defaults
     /// otherwise: every joint an MX-106, IDs in URDF order). Meshes resolve against the URDF's folder.
     #[staticmethod]
-    #[pyo3(signature = (path, config=None, seed=None, dt=None, noise=true, fixed_base=false))]
+    #[pyo3(signature = (path, config=None, seed=None, dt=None, noise=true, fixed_base=false, field=false, goals=false, ball=None, ball_size=1))]
+    #[allow(clippy::too_many_arguments)]
     fn from_urdf(
         py: Python<'_>,
         path: PathBuf,
@@ -302,6 +372,10 @@ impl PySim {
         dt: Option<f64>,
         noise: bool,
         fixed_base: bool,
+        field: bool,
+        goals: bool,
+        ball: Option<Vec<f64>>,
+        ball_size: u8,
     ) -> PyResult<Self> {
         let seed = seed_arg(seed)?;
         // Absolute paths, so that an unpickled copy finds the files from any working directory.
@@ -311,6 +385,7 @@ impl PySim {
             dt,
             noise,
             fixed_base,
+            scene: Scene::new(py, field, goals, ball, ball_size)?,
         };
         let model = origin.model(py)?;
         let sim = hsl_sim::Sim::new(model, seed).map_err(|e| errors::sim_err(py, &e))?;
@@ -570,6 +645,77 @@ impl PySim {
             self.per_joint(|i| self.servo_field(i, |s| s.params().stall_torque, f64::NAN)),
         )
     }
+    /// Whether the scene has a ball (`Sim(ball=(x, y))`): without one, the ball calls raise `NoBallError`.
+    #[getter]
+    fn has_ball(&self) -> bool {
+        self.sim.has_ball()
+    }
+    /// Whether the robot stands on the RoboCup field (`Sim(field=True)`) rather than the flat floor.
+    #[getter]
+    fn field(&self) -> bool {
+        self.model().options.scene.field_options().is_some()
+    }
+    /// (3,) the ball's centre, world (= field) frame [m] (copy; `NoBallError` without a ball).
+    #[getter]
+    fn ball_position<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let b = self.sim.ball_state().map_err(|e| errors::sim_err(py, &e))?;
+        Ok(f64_array(py, b.position.to_array().to_vec()))
+    }
+    /// (3,) the ball's velocity, world frame [m/s] (copy; `NoBallError` without a ball).
+    #[getter]
+    fn ball_velocity<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let b = self.sim.ball_state().map_err(|e| errors::sim_err(py, &e))?;
+        Ok(f64_array(py, b.velocity.to_array().to_vec()))
+    }
+    /// (3,) the ball's angular velocity, world frame [rad/s] (copy; `NoBallError` without a ball).
+    #[getter]
+    fn ball_angular_velocity<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let b = self.sim.ball_state().map_err(|e| errors::sim_err(py, &e))?;
+        Ok(f64_array(py, b.angular_velocity.to_array().to_vec()))
+    }
+    /// (4,) the ball's orientation quaternion x, y, z, w (copy; `NoBallError` without a ball).
+    #[getter]
+    fn ball_quaternion<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let q = self
+            .sim
+            .ball_pose()
+            .map_err(|e| errors::sim_err(py, &e))?
+            .rotation;
+        Ok(f64_array(py, vec![q.x, q.y, q.z, q.w]))
+    }
+    /// Puts the ball at `position` [m]: (x, y) resting on the ground (centre at its radius) or (x, y, z),
+    /// with `velocity` [m/s] and `angular_velocity` [rad/s], world frame. `NoBallError` without a ball,
+    /// `WrongLengthError` for another length, `SimNonFiniteError` for a NaN, `InvalidParameterError` below
+    /// the ground or faster than the divergence bound; nothing changes on an error.
+    #[pyo3(signature = (position, velocity=vec![0.0; 3], angular_velocity=vec![0.0; 3]))]
+    fn set_ball(
+        &mut self,
+        py: Python<'_>,
+        position: Vec<f64>,
+        velocity: Vec<f64>,
+        angular_velocity: Vec<f64>,
+    ) -> PyResult<()> {
+        let Some(b) = self.model().options.scene.ball else {
+            let e = hsl_sim::SimError::NoBall("set_ball");
+            return Err(errors::sim_err(py, &e));
+        };
+        let p = match position.len() {
+            2 => [position[0], position[1], b.radius],
+            _ => vec3(py, "ball position (x, y) or (x, y, z)", position)?,
+        };
+        let state = hsl_sim::BallState {
+            position: Vector::from_array(p),
+            velocity: Vector::from_array(vec3(py, "ball velocity", velocity)?),
+            angular_velocity: Vector::from_array(vec3(
+                py,
+                "ball angular velocity",
+                angular_velocity,
+            )?),
+        };
+        self.sim
+            .set_ball_state(&state)
+            .map_err(|e| errors::sim_err(py, &e))
+    }
     /// Whether the robot has an IMU (a CM730 frame in its configuration): without one, the `imu_*`
     /// readings raise `MissingSensorError`.
     #[getter]
@@ -785,6 +931,10 @@ impl PySim {
             self.origin.noise,
             self.origin.fixed_base,
             self.state(py),
+            self.origin.scene.field,
+            self.origin.scene.goals,
+            self.origin.scene.ball.map(|b| b.to_vec()),
+            self.origin.scene.ball_size,
         )
             .into_pyobject(py)?;
         Ok((f, args))
@@ -1027,6 +1177,8 @@ fn wrench(
 
 /// Unpickles a `Sim` (its `__reduce__`): the model rebuilt from how it was made, then the state.
 #[pyfunction]
+#[pyo3(signature = (urdf, config, dt, noise, fixed_base, state, field=false, goals=false, ball=None, ball_size=1))]
+#[allow(clippy::too_many_arguments)]
 pub fn _sim_from_pickle(
     py: Python<'_>,
     urdf: Option<PathBuf>,
@@ -1035,12 +1187,17 @@ pub fn _sim_from_pickle(
     noise: bool,
     fixed_base: bool,
     state: &[u8],
+    field: bool,
+    goals: bool,
+    ball: Option<Vec<f64>>,
+    ball_size: u8,
 ) -> PyResult<PySim> {
     let origin = Origin {
         urdf: urdf.map(|u| (u, config)),
         dt,
         noise,
         fixed_base,
+        scene: Scene::new(py, field, goals, ball, ball_size)?,
     };
     let model = origin.model(py)?;
     let sim = hsl_sim::Sim::from_state_bytes(model, state).map_err(|e| errors::sim_err(py, &e))?;

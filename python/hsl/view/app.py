@@ -339,7 +339,11 @@ class Viewer:
         self.server = _server(port, host)
         self.bodies = list(sim.body_names)
         entities = sim.scene()
-        self.tree = SceneTree(self.server, {b: "world" for b in self.bodies}, entities, self.notes, "hsl.Sim")
+        self.has_ball = bool(getattr(sim, "has_ball", False))
+        parents = {b: "world" for b in self.bodies}
+        if self.has_ball:  # the ball entity is locked to the "ball" frame, moved like a body
+            parents["ball"] = "world"
+        self.tree = SceneTree(self.server, parents, entities, self.notes, "hsl.Sim")
         self.frames = 0
         self.skipped = 0
         self._hist: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -389,6 +393,8 @@ class Viewer:
     def _draw(self, force: bool, now: float) -> bool:
         try:
             poses = self.sim.body_poses()
+            ball = (np.concatenate([self.sim.ball_position, self.sim.ball_quaternion])
+                    if self.has_ball else None)
             t = self.sim.time
             sample = None
             if self._plots_on:
@@ -400,6 +406,8 @@ class Viewer:
         with self.server.atomic():
             for name, pose in zip(self.bodies, poses):
                 self.tree.set(name, pose)
+            if ball is not None:
+                self.tree.set("ball", ball)
         self.frames += 1
         if sample is not None:
             self._hist.append(sample)
