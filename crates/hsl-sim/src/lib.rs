@@ -133,6 +133,8 @@
 //!   with a warning).
 //! - The IMU acceleration is a finite difference over one step (exact for the integrator, but it
 //!   carries contact impulses as spikes).
+//! - The foot contacts and FSRs see the ground only: a foot on the ball or against a goal post is not in their
+//!   readings. The ball's contact with the robot is the link-to-link law (25 Hz); the ball does not bounce.
 //! - Self-collision needs one collision-group bit per body: more than 31 bodies with self-collision
 //!   on is [`SimError::SelfCollisionLimit`] (turn it off for such robots).
 #![warn(missing_docs)]

@@ -3,7 +3,8 @@
 //! The robot gives one entity per body (id `robot/<body>`, frame = the body's link, the frame `/tf` moves), holding
 //! its visual shapes with their URDF material colours; the floor is an entity in the `world` frame. Recordings write
 //! this list once as a `foxglove_msgs/msg/SceneUpdate` ([`crate::Recorder::write_scene`]); the Python viewer draws it
-//! (`hsl.Sim.scene()`). Later scene objects (a field, a ball) are more entities in the same list.
+//! (`hsl.Sim.scene()`). The RoboCup field (turf, lines, goals) is drawn in the `world` frame and the ball is locked to
+//! its own `ball` frame, which `/tf` moves ([`field_entities`], [`ball_entity`]).
 //!
 //! The built-in robot ([`Model::builtin`], whose physics uses the primitive-shape `robot.urdf`) is drawn with its CAD
 //! meshes: `robot_meshes.urdf` and the 20 STL files of `assets/robots/mrl_hsl/meshes/` are embedded in the library
