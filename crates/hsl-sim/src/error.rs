@@ -219,9 +219,35 @@ pub enum SimError {
         /// The engine's panic message.
         message: String,
     },
+    /// An error of one simulation of a [`crate::SimBatch`]: which one, and its own error.
+    #[error("env {index}: {source}")]
+    InEnv {
+        /// The simulation's index in the batch (0-based).
+        index: usize,
+        /// What went wrong in it.
+        source: Box<SimError>,
+    },
+    /// An env index beyond a [`crate::SimBatch`]'s size; nothing was changed.
+    #[error("{what}: env index {index} is out of range (the batch has {len} envs)")]
+    EnvIndex {
+        /// The argument (`"reset index"`, `"sim"`).
+        what: &'static str,
+        /// The index given.
+        index: usize,
+        /// The number of envs.
+        len: usize,
+    },
 }
 
 impl SimError {
+    /// `self` as the error of env `index` of a batch ([`SimError::InEnv`]).
+    pub fn in_env(self, index: usize) -> SimError {
+        SimError::InEnv {
+            index,
+            source: Box::new(self),
+        }
+    }
+
     /// Whether this error is a missing file (for bindings that map it to `FileNotFoundError`).
     pub fn is_not_found(&self) -> bool {
         match self {

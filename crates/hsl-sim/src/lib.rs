@@ -60,6 +60,9 @@
 //! - **State** ([`SimState`]): [`Sim::state`] / [`Sim::set_state`], `Clone` and
 //!   [`SimState::to_bytes`] / [`Sim::from_state_bytes`] continue bit for bit; joint and base state
 //!   get/set, checked and atomic; a fixed base ([`SimOptions::fixed_base`], [`Model::with_options`]).
+//! - **Batches** ([`SimBatch`], [`batch`]): N independent sims of one `Arc<Model>` stepped across
+//!   threads (bit-identical for any thread count), batched goals (atomic over all envs) and batched
+//!   reads into flat caller-provided buffers, per-env reset; errors name the env ([`SimError::InEnv`]).
 //! - **Forces** ([`wrench`]): [`Sim::apply_wrench`] (world or body axes, at a point, for a duration),
 //!   [`Sim::apply_impulse`], [`Sim::active_wrenches`].
 //! - **Recording**: [`Sim::attach_recorder`] with the [`record`] module's MCAP [`Recorder`] (ROS 2
@@ -133,6 +136,7 @@
 //!   on is [`SimError::SelfCollisionLimit`] (turn it off for such robots).
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod bus;
 #[cfg(feature = "cli")]
 pub mod cli;
@@ -153,6 +157,7 @@ pub mod walk;
 pub mod world;
 pub mod wrench;
 
+pub use batch::SimBatch;
 pub use config::Side;
 pub use description::RobotDescription;
 pub use error::SimError;

@@ -1194,14 +1194,19 @@ impl Sim {
     /// firmware last measured), or the quantised angle for a passive joint.
     pub fn encoder_ticks(&self) -> Vec<u16> {
         (0..self.model.num_joints())
-            .map(|i| match self.servo(i) {
-                Some(s) => s.present_position(),
-                None => {
-                    let t = 2048.0 + self.joint_state(i).position * 4096.0 / std::f64::consts::TAU;
-                    t.round().clamp(0.0, 4095.0) as u16
-                }
-            })
+            .map(|i| self.encoder_tick(i))
             .collect()
+    }
+
+    /// The encoder reading of joint `i` [ticks] (one entry of [`Sim::encoder_ticks`]).
+    pub fn encoder_tick(&self, i: usize) -> u16 {
+        match self.servo(i) {
+            Some(s) => s.present_position(),
+            None => {
+                let t = 2048.0 + self.joint_state(i).position * 4096.0 / std::f64::consts::TAU;
+                t.round().clamp(0.0, 4095.0) as u16
+            }
+        }
     }
 
     /// Encoder angles [rad] in model order: [`Sim::encoder_ticks`] converted with each joint's

@@ -149,6 +149,13 @@ impl Servo {
     /// angle limits as the firmware clamps it. A NaN or infinite `q` is [`ServoError::NonFiniteGoal`], one
     /// outside the servo's 0..=4095 ticks [`ServoError::GoalAngleOutOfRange`].
     pub fn set_goal_rad(&mut self, q: f64) -> Result<(), ServoError> {
+        let ticks = self.goal_ticks_for_rad(q)?;
+        self.registers_mut().set_goal_position(ticks)
+    }
+
+    /// The goal-position register value [ticks] that [`Servo::set_goal_rad`] would write for `q` [rad]
+    /// (before the angle limits clamp it), or the error it would return; changes nothing.
+    pub fn goal_ticks_for_rad(&self, q: f64) -> Result<i64, ServoError> {
         if !q.is_finite() {
             return Err(ServoError::NonFiniteGoal {
                 joint: self.params.joint.clone(),
@@ -164,7 +171,24 @@ impl Servo {
                 max: POSITION_MAX.into(),
             });
         }
-        self.registers_mut().set_goal_position(ticks as i64)
+        Ok(ticks as i64)
+    }
+
+    /// Whether `ticks` may be written to the goal-position register (0..=4095): the error of
+    /// `registers_mut().set_goal_position(ticks)` without writing it.
+    pub fn check_goal_ticks(&self, ticks: i64) -> Result<(), ServoError> {
+        if (0..=i64::from(POSITION_MAX)).contains(&ticks) {
+            Ok(())
+        } else {
+            Err(ServoError::RegisterOutOfRange {
+                joint: self.params.joint.clone(),
+                register: "goal_position",
+                value: ticks,
+                unit: "ticks",
+                min: 0,
+                max: POSITION_MAX.into(),
+            })
+        }
     }
 
     /// Present position [ticks].
