@@ -258,6 +258,9 @@ class SelfCollisionLimitError(SimError, ValueError):
 class EngineFailureError(SimError, RuntimeError):
     """The physics engine failed inside a step (caught); restore a snapshot or reset."""
 
+class EnvIndexError(SimError, IndexError):
+    """An env index beyond the size of a batch of simulations (hsl.VecSim); nothing was changed."""
+
 class MissingSensorError(SimError, LookupError):
     """A sensor reading of a robot that has no such sensor (the IMU of a URDF whose configuration defines
     none); ``Sim.has_imu`` tells beforehand."""
@@ -1053,3 +1056,98 @@ def _sim_from_pickle(
     state: bytes,
 ) -> Sim:
     """Unpickles a :class:`Sim` (its ``__reduce__``)."""
+
+_I32 = npt.NDArray[np.int32]
+_U64 = npt.NDArray[np.uint64]
+
+class VecSim:
+    """``n`` independent simulations of the built-in robot in one process (``hsl_sim::SimBatch``),
+    stepped across OS threads with the GIL released. All envs share one immutable model.
+
+    Env ``i`` is seeded ``seed + i``; its trajectory depends only on its seed and its inputs, never on
+    ``threads`` or on the other envs: env ``i`` equals a ``Sim(seed=seed + i)`` given the same goals,
+    bit for bit. Every array is (n, ...) with the joints in Dynamixel ID order (as ``Sim``'s) and is a
+    new array (a copy). Inputs of another real dtype are converted to float64; a wrong shape or a
+    non-numeric dtype, a bad index or seed is an :class:`ArgumentError` naming the argument. An error
+    of one env (a NaN goal, a divergence) raises that error's own class with the env's index in the
+    message and as the exception's ``env`` attribute.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        seed: int = 0,
+        threads: Optional[int] = None,
+        dt: Optional[float] = None,
+        noise: bool = True,
+        fixed_base: bool = False,
+    ) -> None:
+        """``n`` >= 1 envs; ``threads`` OS threads for ``step`` (default: every core); ``dt``,
+        ``noise``, ``fixed_base`` as in :class:`Sim`."""
+    def __len__(self) -> int: ...
+    @property
+    def num_envs(self) -> int:
+        """Number of envs."""
+    @property
+    def num_joints(self) -> int:
+        """Joints per env (the columns of the per-joint arrays)."""
+    @property
+    def dt(self) -> float:
+        """Timestep [s]."""
+    @property
+    def threads(self) -> int:
+        """OS threads of ``step`` (>= 1; the results do not depend on it)."""
+    @threads.setter
+    def threads(self, value: int) -> None: ...
+    @property
+    def seeds(self) -> _U64:
+        """(n,) the seed of each env's last reset (copy)."""
+    @property
+    def joint_names(self) -> List[str]:
+        """Joint names in ID order."""
+    @property
+    def joint_ids(self) -> List[int]:
+        """Dynamixel IDs, ascending."""
+    @property
+    def foot_names(self) -> List[str]:
+        """Feet, the second axis of :meth:`fsr`."""
+    def step(self, n: Union[int, Sequence[int], npt.ArrayLike] = 1) -> None:
+        """Every env ``n`` steps of ``dt`` (or an (n_envs,) count per env), GIL released,
+        interruptible (Ctrl-C) about every 10 ms; an error of one env after the others finished."""
+    def set_goals(self, values: npt.ArrayLike, unit: str = "rad") -> None:
+        """Every env's goals from an (n, num_joints) array, ID order, ``unit`` "rad" or "ticks";
+        atomic over all envs."""
+    def reset(
+        self,
+        indices: Union[None, int, Sequence[int], npt.ArrayLike] = None,
+        seeds: Union[None, int, Sequence[int], npt.ArrayLike] = None,
+    ) -> None:
+        """Resets the envs ``indices`` (default all): ``seeds`` None keeps each env's seed, an int
+        ``s`` gives env ``i`` the seed ``s + i``, a sequence one seed per index."""
+    def joint_positions(self) -> _F64:
+        """(n, num_joints) joint angles [rad]."""
+    def joint_velocities(self) -> _F64:
+        """(n, num_joints) joint velocities [rad/s]."""
+    def efforts(self) -> _F64:
+        """(n, num_joints) joint torques the servos applied over the last step [N m]."""
+    def encoder_ticks(self) -> _I32:
+        """(n, num_joints) present-position registers [ticks]."""
+    def imu(self) -> _F64:
+        """(n, 6) CM730 specific force [m/s^2] then angular velocity [rad/s], imu frame, with noise."""
+    def fsr(self) -> _F64:
+        """(n, feet, 4) FSR forces [N]."""
+    def base_pose(self) -> _F64:
+        """(n, 7) chest pose: x, y, z [m], quaternion x, y, z, w."""
+    def times(self) -> _F64:
+        """(n,) simulated time of each env since its reset [s]."""
+    def sim(self, i: int) -> Sim:
+        """A copy of env ``i`` as a :class:`Sim` (full state; picklable)."""
+    def state(self, i: int) -> bytes:
+        """The full state of env ``i`` (``Sim.state()`` bytes)."""
+    def set_state(self, i: int, state: bytes) -> None:
+        """Restores env ``i`` from ``Sim.state()`` bytes of the same model."""
+
+def _vecsim_from_pickle(
+    dt: Optional[float], noise: bool, fixed_base: bool, threads: int, states: List[bytes]
+) -> VecSim:
+    """Unpickles a :class:`VecSim` (its ``__reduce__``)."""

@@ -73,6 +73,9 @@ EXPECTED = {
     ("sim", "LimitExceeded"): "LimitExceededError",
     ("sim", "SelfCollisionLimit"): "SelfCollisionLimitError",
     ("sim", "EngineFailure"): "EngineFailureError",
+    # an error of one env of a batch (hsl.VecSim) raises the class of the env's own error
+    ("sim", "InEnv"): "SimNonFiniteError",
+    ("sim", "EnvIndex"): "EnvIndexError",
     ("sim", "Record.Write"): "RecordWriteError",
     ("sim", "Record.InvalidOption"): "RecordInvalidOptionError",
     ("sim", "Record.TopicType"): "RecordTopicTypeError",
@@ -116,7 +119,7 @@ EXPECTED = {
     ("bus", "Record"): "RecordFinishedError",
 }
 # Carried errors (a class shared with the variant it carries), exempt from "distinct variants, distinct classes".
-CARRIED = {("motion", "Kin"), ("walk", "Motion"), ("walk", "Servo"), ("walk", "Sim"), ("bus", "Sim"), ("bus", "Record")}
+CARRIED = {("motion", "Kin"), ("walk", "Motion"), ("walk", "Servo"), ("walk", "Sim"), ("bus", "Sim"), ("bus", "Record"), ("sim", "InEnv")}
 # A kinematics error inside a simulator error (an IK failure in a scenario) raises the kinematics class.
 EXPECTED.update({("sim", "Kinematics." + v): cls for (crate, v), cls in list(EXPECTED.items()) if crate == "kin"})
 

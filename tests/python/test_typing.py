@@ -30,6 +30,14 @@ GOOD = textwrap.dedent(
         name: str = st.name
     batch = kin.leg_ik(np.stack([np.eye(4)] * 3))
     bad_rows: np.ndarray = np.flatnonzero(batch.status != kin.IkStatus.OK)
+    vs = hsl.VecSim(4, seed=1, threads=2)
+    vs.set_goals(np.zeros((4, 20)))
+    vs.step(10)
+    vs.step(np.array([1, 0, 2, 3]))
+    qs: np.ndarray = vs.joint_positions()
+    env0: hsl.Sim = vs.sim(0)
+    vs.reset([0, 2], seeds=[5, 6])
+    vs.threads = 1
     try:
         sim.step(-1)
     except hsl.ArgumentError as e:

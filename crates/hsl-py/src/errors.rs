@@ -50,6 +50,7 @@ enum Builtin {
     FileExists,
     Value,
     Lookup,
+    Index,
     Arithmetic,
     Attribute,
     Runtime,
@@ -151,6 +152,7 @@ exceptions! {
     LimitExceeded = "LimitExceededError": Sim, Value, "An input larger than its bound: a file's size, the number of links, XML nodes or joints (nothing was allocated for it).";
     SelfCollisionLimit = "SelfCollisionLimitError": Sim, Value, "Self-collision asked for a robot with more bodies than it supports (31): turn it off.";
     EngineFailure = "EngineFailureError": Sim, Runtime, "The physics engine failed inside a step (caught); the state is no longer valid: restore a snapshot or reset.";
+    EnvIndex = "EnvIndexError": Sim, Index, "An env index beyond the size of a batch of simulations (hsl.VecSim); nothing was changed.";
     MissingSensor = "MissingSensorError": Sim, Lookup, "A sensor reading of a robot that has no such sensor (e.g. the IMU of a URDF whose configuration defines none); `Sim.has_imu` tells beforehand.";
     UnknownRegister = "UnknownRegisterError": Servo, Lookup, "A control-table address or register the servo handle does not model (or a passive joint's servo).";
     ReadOnlyRegister = "ReadOnlyRegisterError": Servo, Value, "A write to a read-only servo register (present position, speed, load, moving).";
@@ -198,6 +200,7 @@ fn builtin_type<'py>(py: Python<'py>, b: Builtin) -> Option<Bound<'py, PyType>> 
         Builtin::FileExists => py.get_type::<e::PyFileExistsError>(),
         Builtin::Value => py.get_type::<e::PyValueError>(),
         Builtin::Lookup => py.get_type::<e::PyLookupError>(),
+        Builtin::Index => py.get_type::<e::PyIndexError>(),
         Builtin::Arithmetic => py.get_type::<e::PyArithmeticError>(),
         Builtin::Attribute => py.get_type::<e::PyAttributeError>(),
         Builtin::Runtime => py.get_type::<e::PyRuntimeError>(),
@@ -457,6 +460,8 @@ pub fn sim_class(e: &hsl_sim::SimError) -> Exc {
         S::LimitExceeded { .. } => Exc::LimitExceeded,
         S::SelfCollisionLimit { .. } => Exc::SelfCollisionLimit,
         S::EngineFailure { .. } => Exc::EngineFailure,
+        S::EnvIndex { .. } => Exc::EnvIndex,
+        S::InEnv { source, .. } => sim_class(source),
         _ => Exc::Sim,
     }
 }
@@ -723,6 +728,19 @@ pub fn sim_err(py: Python<'_>, e: &hsl_sim::SimError) -> PyErr {
             path,
         ),
         hsl_sim::SimError::Kinematics(k) => kin_err(py, k, None),
+        // The class of the env's own error, with the env in the message (except for the errors built
+        // with their own arguments: OSError's errno and filename, a kinematics error's context) and
+        // as the exception's `env` attribute.
+        hsl_sim::SimError::InEnv { index, source } => {
+            let pe = match **source {
+                hsl_sim::SimError::Io { .. } | hsl_sim::SimError::Kinematics(_) => {
+                    sim_err(py, source)
+                }
+                _ => err(py, exc, e.to_string()),
+            };
+            let _ = pe.value(py).setattr("env", *index);
+            pe
+        }
         _ => err(py, exc, e.to_string()),
     }
 }
@@ -878,6 +896,22 @@ pub fn sim_samples() -> Vec<(&'static str, hsl_sim::SimError)> {
             S::EngineFailure {
                 time: 0.5,
                 message: "EPA did not converge".into(),
+            },
+        ),
+        (
+            "InEnv",
+            S::NotFinite {
+                what: "goal".into(),
+                value: f64::NAN,
+            }
+            .in_env(3),
+        ),
+        (
+            "EnvIndex",
+            S::EnvIndex {
+                what: "reset index",
+                index: 8,
+                len: 8,
             },
         ),
     ];

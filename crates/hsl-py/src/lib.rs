@@ -13,6 +13,7 @@ mod kin;
 mod motion;
 mod servo;
 mod sim;
+mod vecsim;
 mod view;
 
 /// The extension module.
@@ -27,6 +28,8 @@ fn _hsl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<servo::PyServo>()?;
     m.add_function(wrap_pyfunction!(sim::_sim_from_pickle, m)?)?;
     m.add_class::<sim::PyRecorder>()?;
+    m.add_class::<vecsim::PyVecSim>()?;
+    m.add_function(wrap_pyfunction!(vecsim::_vecsim_from_pickle, m)?)?;
     m.add_class::<motion::PyWalkParams>()?;
     m.add_class::<motion::PyWalker>()?;
     m.add_class::<motion::PyWalkOutput>()?;

@@ -34,17 +34,17 @@ fn options(dt: Option<f64>, noise: bool, fixed_base: bool) -> SimOptions {
 
 /// How a Sim's model was made: what unpickling rebuilds it from.
 #[derive(Clone, Debug)]
-struct Origin {
+pub(crate) struct Origin {
     /// `None`: the built-in robot; else the URDF and its optional robot.toml (absolute paths).
-    urdf: Option<(PathBuf, Option<PathBuf>)>,
-    dt: Option<f64>,
-    noise: bool,
-    fixed_base: bool,
+    pub(crate) urdf: Option<(PathBuf, Option<PathBuf>)>,
+    pub(crate) dt: Option<f64>,
+    pub(crate) noise: bool,
+    pub(crate) fixed_base: bool,
 }
 
 impl Origin {
     /// The model, shared with every other Sim of the default built-in robot.
-    fn model(&self, py: Python<'_>) -> PyResult<Arc<Model>> {
+    pub(crate) fn model(&self, py: Python<'_>) -> PyResult<Arc<Model>> {
         let o = options(self.dt, self.noise, self.fixed_base);
         let r = match &self.urdf {
             Some((path, config)) => py.detach(|| Model::from_urdf(path, config.as_deref(), o)),
@@ -147,7 +147,7 @@ pub struct PySim {
 }
 
 impl PySim {
-    fn wrap(sim: hsl_sim::Sim, origin: Origin) -> PySim {
+    pub(crate) fn wrap(sim: hsl_sim::Sim, origin: Origin) -> PySim {
         let mut order: Vec<usize> = (0..sim.model().num_joints()).collect();
         order.sort_by_key(|&i| sim.model().joint_params[i].id);
         PySim { sim, order, origin }
