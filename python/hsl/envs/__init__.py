@@ -3,7 +3,9 @@
 ``import hsl`` registers them when gymnasium is installed: ``gymnasium.make("hsl/Stand-v0")`` builds
 :class:`hsl.envs.stand.StandEnv` (standing balance), ``gymnasium.make("hsl/Walk-v0")``
 :class:`hsl.envs.walk.WalkEnv` (velocity-command following on the walking engine). Both render with
-``render_mode="rgb_array"`` (:mod:`hsl.render`).
+``render_mode="rgb_array"`` (:mod:`hsl.render`). ``gymnasium.make_vec("hsl/Stand-v0", num_envs=8,
+vectorization_mode="vector_entry_point")`` builds :class:`hsl.envs.vector.StandVectorEnv`: the 8 envs in one
+:class:`hsl.VecSim`, stepped across threads.
 """
 
 from __future__ import annotations
@@ -19,6 +21,10 @@ def register_envs() -> None:
     from gymnasium.envs.registration import register, registry
 
     if "hsl/Stand-v0" not in registry:
-        register(id="hsl/Stand-v0", entry_point="hsl.envs.stand:StandEnv")
+        register(
+            id="hsl/Stand-v0",
+            entry_point="hsl.envs.stand:StandEnv",
+            vector_entry_point="hsl.envs.vector:StandVectorEnv",
+        )
     if "hsl/Walk-v0" not in registry:
         register(id="hsl/Walk-v0", entry_point="hsl.envs.walk:WalkEnv")

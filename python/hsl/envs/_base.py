@@ -1,4 +1,5 @@
-"""What both environments share: ``render_mode="rgb_array"`` (checking the mode, drawing the sim) and the fall test."""
+"""What the environments share: ``render_mode="rgb_array"`` (checking the mode, drawing the sim) and the fall test,
+the latter also as functions over arrays (:func:`upright`, :func:`fallen`) for the vector envs."""
 
 from __future__ import annotations
 
@@ -7,6 +8,19 @@ from typing import Any, Optional
 import numpy as np
 
 from .._hsl import ArgumentError
+
+
+def upright(quaternion: Any) -> Any:
+    """cos(tilt): the z component of the chest's z axis in the world, from (..., 4) quaternions (x, y, z, w)."""
+    q = np.asarray(quaternion)
+    x, y = q[..., 0], q[..., 1]
+    return 1.0 - 2.0 * (x * x + y * y)
+
+
+def fallen(upright: Any, height: Any, z0: Any, max_tilt: float, min_height_fraction: float) -> Any:
+    """A fall: the chest tilted beyond ``max_tilt`` [rad] or below ``min_height_fraction`` of its start height
+    ``z0`` [m] (elementwise over arrays)."""
+    return np.logical_or(np.less(upright, np.cos(max_tilt)), np.less(height, min_height_fraction * np.asarray(z0)))
 
 
 class HslEnvMixin:
@@ -22,12 +36,11 @@ class HslEnvMixin:
 
     def _upright(self) -> float:
         """cos(tilt): the z component of the chest's z axis in the world. Quaternion order (x, y, z, w)."""
-        x, y, _, _ = self.sim.base_quaternion
-        return float(1.0 - 2.0 * (x * x + y * y))
+        return float(upright(self.sim.base_quaternion))
 
     def _fallen(self, upright: float, height: float) -> bool:
         """A fall: the chest tilted beyond ``max_tilt`` or below ``min_height_fraction`` of its start height."""
-        return bool(upright < np.cos(self.max_tilt) or height < self.min_height_fraction * self._z0)
+        return bool(fallen(upright, height, self._z0, self.max_tilt, self.min_height_fraction))
 
     def _init_render(self, render_mode: Optional[str], width: int, height: int, hint: str = "") -> None:
         modes = self.metadata["render_modes"]

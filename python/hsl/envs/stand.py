@@ -39,7 +39,69 @@ from gymnasium import spaces
 from .._hsl import Sim
 from ._base import HslEnvMixin
 
-__all__ = ["StandEnv"]
+__all__ = ["StandEnv", "StandTask"]
+
+
+class StandTask:
+    """What defines the task, shared by :class:`StandEnv` and :class:`hsl.envs.vector.StandVectorEnv`: the
+    timing derived from the arguments, the spaces, and the observation and reward as functions of arrays
+    (one env: (k,) arrays; a batch: (n, k) arrays, computed elementwise the same way)."""
+
+    def __init__(
+        self,
+        sim: Sim,
+        max_episode_seconds: float,
+        control_dt: float,
+        action_scale: float,
+        effort_weight: float,
+        init_noise: float,
+        settle_seconds: float,
+        max_tilt: float,
+        min_height_fraction: float,
+    ) -> None:
+        self.n = sim.num_joints
+        self.dt = sim.dt
+        self.substeps = max(1, int(round(control_dt / sim.dt)))
+        self.control_dt = self.substeps * sim.dt
+        self.max_steps = int(round(max_episode_seconds / self.control_dt))
+        self.action_scale = float(action_scale)
+        self.effort_weight = float(effort_weight)
+        self.init_noise = float(init_noise)
+        self.settle_steps = int(round(settle_seconds / sim.dt))
+        self.max_tilt = float(max_tilt)
+        self.min_height_fraction = float(min_height_fraction)
+        self.tau_max = np.asarray(sim.stall_torque, dtype=np.float64)
+        lo, hi = sim.joint_limits.T
+        big = np.float32(1e4)
+        n = self.n
+        self.observation_space = spaces.Box(
+            low=np.concatenate([lo, np.full(n, -big), np.full(6, -big), np.zeros(8)]).astype(np.float32),
+            high=np.concatenate([hi, np.full(n, big), np.full(6, big), np.full(8, big)]).astype(np.float32),
+            dtype=np.float32,
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
+
+    def observation(self, q: np.ndarray, qd: np.ndarray, imu: np.ndarray, fsr: np.ndarray) -> np.ndarray:
+        """float32 observation(s) from joint angles and velocities (..., 20), IMU (..., 6: accel, gyro) and FSR
+        forces (..., 8), clipped into the observation space."""
+        obs = np.concatenate([q, qd, imu, fsr], axis=-1).astype(np.float32)
+        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+
+    def reset_draws(self, rng: np.random.Generator) -> "tuple[int, np.ndarray]":
+        """What an episode's start draws from the env's generator, in this order: the simulator's seed and the
+        initial goal offsets [rad] (uniform within ``init_noise``)."""
+        seed = int(rng.integers(0, 2**63 - 1))
+        return seed, rng.uniform(-self.init_noise, self.init_noise, size=self.n)
+
+    def goals(self, goal0: np.ndarray, action: Any) -> np.ndarray:
+        """The servo goals [rad] of an action (clipped into [-1, 1]) around the episode's start goals."""
+        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        return goal0 + self.action_scale * a
+
+    def reward(self, upright: Any, effort: np.ndarray) -> Any:
+        """``upright - effort_weight * mean((tau / tau_stall)^2)`` over the last axis."""
+        tau = np.asarray(effort) / self.tau_max
+        return upright - self.effort_weight * np.mean(tau * tau, axis=-1)
 
 
 class StandEnv(HslEnvMixin, gym.Env):
@@ -68,38 +130,44 @@ class StandEnv(HslEnvMixin, gym.Env):
             " (for a 3D replay, record an MCAP with Sim.record and open it with python -m hsl.view)",
         )
         self.sim = Sim()
-        self.n = self.sim.num_joints
-        self.substeps = max(1, int(round(control_dt / self.sim.dt)))
-        self.control_dt = self.substeps * self.sim.dt
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.control_dt))}
-        self.max_steps = int(round(max_episode_seconds / self.control_dt))
-        self.action_scale = float(action_scale)
-        self.effort_weight = float(effort_weight)
-        self.init_noise = float(init_noise)
-        self.settle_steps = int(round(settle_seconds / self.sim.dt))
-        self.max_tilt = float(max_tilt)
-        self.min_height_fraction = float(min_height_fraction)
-        self.tau_max = np.asarray(self.sim.stall_torque, dtype=np.float64)
-        lo, hi = self.sim.joint_limits.T
-        big = np.float32(1e4)
-        self.observation_space = spaces.Box(
-            low=np.concatenate([lo, np.full(self.n, -big), np.full(6, -big), np.zeros(8)]).astype(np.float32),
-            high=np.concatenate([hi, np.full(self.n, big), np.full(6, big), np.full(8, big)]).astype(np.float32),
-            dtype=np.float32,
+        self.task = StandTask(
+            self.sim,
+            max_episode_seconds,
+            control_dt,
+            action_scale,
+            effort_weight,
+            init_noise,
+            settle_seconds,
+            max_tilt,
+            min_height_fraction,
         )
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(self.n,), dtype=np.float32)
+        t = self.task
+        self.n = t.n
+        self.substeps = t.substeps
+        self.control_dt = t.control_dt
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.control_dt))}
+        self.max_steps = t.max_steps
+        self.action_scale = t.action_scale
+        self.effort_weight = t.effort_weight
+        self.init_noise = t.init_noise
+        self.settle_steps = t.settle_steps
+        self.max_tilt = t.max_tilt
+        self.min_height_fraction = t.min_height_fraction
+        self.tau_max = t.tau_max
+        self.observation_space = t.observation_space
+        self.action_space = t.action_space
         self._steps = 0
         self._z0 = 1.0
 
     def _obs(self) -> np.ndarray:
         s = self.sim
-        obs = np.concatenate([s.q, s.qd, s.imu_accel, s.imu_gyro, s.fsr.reshape(-1)]).astype(np.float32)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        imu = np.concatenate([s.imu_accel, s.imu_gyro])
+        return self.task.observation(s.q, s.qd, imu, s.fsr.reshape(-1))
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         super().reset(seed=seed)
-        self.sim.reset(seed=int(self.np_random.integers(0, 2**63 - 1)))
-        self._goal0 = self.np_random.uniform(-self.init_noise, self.init_noise, size=self.n)
+        sim_seed, self._goal0 = self.task.reset_draws(self.np_random)
+        self.sim.reset(seed=sim_seed)
         self.sim.set_goals(self._goal0)
         self.sim.step(self.settle_steps)  # onto the floor, servos holding the perturbed pose
         self._steps = 0
@@ -107,13 +175,11 @@ class StandEnv(HslEnvMixin, gym.Env):
         return self._obs(), {"time": self.sim.time}
 
     def step(self, action: Any):
-        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        self.sim.set_goals(self._goal0 + self.action_scale * a)
+        self.sim.set_goals(self.task.goals(self._goal0, action))
         self.sim.step(self.substeps)
         self._steps += 1
         upright = self._upright()
-        tau = np.asarray(self.sim.effort) / self.tau_max
-        reward = upright - self.effort_weight * float(np.mean(tau * tau))
+        reward = float(self.task.reward(upright, self.sim.effort))
         height = float(self.sim.base_position[2])
         fallen = self._fallen(upright, height)
         truncated = self._steps >= self.max_steps

@@ -1,0 +1,92 @@
+"""The vectorised hsl/Stand-v0 (gymnasium.make_vec, vector_entry_point) on hsl.VecSim: env i equals a single
+StandEnv seeded seed + i step for step, autoresets included, for 1 and 2 threads."""
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+
+import hsl  # noqa: E402  (registers the environments)
+from hsl.envs.vector import StandVectorEnv  # noqa: E402
+
+# 4 control steps per episode: the 12 steps below cross two autoresets per env
+KW = dict(max_episode_seconds=0.08, settle_seconds=0.05)
+
+
+def _actions(rng, n, k):
+    return rng.uniform(-1.0, 1.0, size=(k, n, 20)).astype(np.float32)
+
+
+def test_make_vec_builds_the_vector_env():
+    env = gym.make_vec("hsl/Stand-v0", num_envs=8, vectorization_mode="vector_entry_point")
+    u = env.unwrapped if hasattr(env, "unwrapped") else env
+    assert isinstance(u, StandVectorEnv) and env.num_envs == 8
+    assert env.observation_space.shape == (8, 54) and env.action_space.shape == (8, 20)
+    assert env.single_observation_space == gym.make("hsl/Stand-v0").observation_space
+    assert env.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (8, 54) and obs.dtype == np.float32 and obs in env.observation_space
+    assert info["time"].shape == (8,) and info["_time"].all()
+    obs, r, term, trunc, info = env.step(env.action_space.sample())
+    assert obs in env.observation_space
+    assert r.shape == (8,) and term.dtype == bool and trunc.dtype == bool
+    assert np.all(r > 0.8)  # standing upright with small efforts
+    env.close()
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_env_i_equals_a_single_env_seeded_seed_plus_i(threads):
+    n, k, seed = 3, 12, 5
+    venv = StandVectorEnv(num_envs=n, threads=threads, **KW)
+    acts = _actions(np.random.default_rng(1), n, k)
+    vobs, _ = venv.reset(seed=seed)
+    vs = [(vobs, None, None, None)]
+    for t in range(k):
+        o, r, te, tr, _ = venv.step(acts[t])
+        vs.append((o, r, te, tr))
+    resets = 0
+    for i in range(n):
+        env = gym.make("hsl/Stand-v0", **KW).unwrapped
+        o, _ = env.reset(seed=seed + i)
+        assert o.tobytes() == vs[0][0][i].tobytes(), f"env {i} reset"
+        done = False
+        for t in range(k):
+            vo, vr, vte, vtr = vs[t + 1]
+            if done:  # gymnasium's next-step autoreset: this step resets the env, its action is ignored
+                o, _ = env.reset()
+                r, te, tr = 0.0, False, False
+                resets += 1
+            else:
+                o, r, te, tr, _ = env.step(acts[t][i])
+            assert o.tobytes() == vo[i].tobytes(), f"env {i} step {t}"
+            assert (r, te, tr) == (vr[i], vte[i], vtr[i]), f"env {i} step {t}"
+            done = te or tr
+    assert resets == 2 * n  # the test crossed autoresets in every env
+
+
+def test_seeds_matter_and_repeat():
+    a = StandVectorEnv(num_envs=2, **KW)
+    o1, _ = a.reset(seed=7)
+    o2, _ = a.reset(seed=7)
+    o3, _ = a.reset(seed=8)
+    assert o1.tobytes() == o2.tobytes() and o1.tobytes() != o3.tobytes()
+    assert o1[0].tobytes() != o1[1].tobytes()
+    # seed=8 gives env 0 what seed=7 gave env 1
+    assert o3[0].tobytes() == o1[1].tobytes()
+    o4, _ = a.reset(seed=[8, None])
+    assert o4[0].tobytes() == o3[0].tobytes()
+
+
+def test_bad_arguments():
+    env = StandVectorEnv(num_envs=2, **KW)
+    env.reset(seed=0)
+    with pytest.raises(hsl.ArgumentError, match="actions"):
+        env.step(np.zeros((3, 20)))
+    with pytest.raises(hsl.ArgumentError, match="actions"):
+        env.step(np.full((2, 20), "x"))
+    with pytest.raises(hsl.ArgumentError, match="render_mode"):
+        StandVectorEnv(num_envs=2, render_mode="rgb_array")
+    with pytest.raises(hsl.ArgumentError, match="num_envs"):
+        StandVectorEnv(num_envs=0)
+    with pytest.raises(hsl.ArgumentError, match="seed"):
+        env.reset(seed=[1, 2, 3])
