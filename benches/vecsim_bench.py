@@ -48,24 +48,26 @@ def cpu_model() -> str:
     return "unknown CPU"
 
 
-def median_rate(run, n_env_steps: int, repeats: int) -> float:
-    """Median env-steps/s of `run()` (which takes `n_env_steps` env-steps) over `repeats` runs."""
-    rates = []
+def median_rate(run, n_env_steps: int, repeats: int) -> "tuple[float, float]":
+    """Median env-steps per wall second and per CPU second (every thread of this process) of `run()` (which
+    takes `n_env_steps` env-steps) over `repeats` runs."""
+    wall, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         run()
-        rates.append(n_env_steps / (time.perf_counter() - t0))
-    return statistics.median(rates)
+        wall.append(n_env_steps / (time.perf_counter() - t0))
+        cpu.append(n_env_steps / max(time.process_time() - c0, 1e-9))
+    return statistics.median(wall), statistics.median(cpu)
 
 
-def bench_hsl(n: int, threads: int, steps: int, repeats: int) -> float:
+def bench_hsl(n: int, threads: int, steps: int, repeats: int) -> "tuple[float, float]":
     v = hsl.VecSim(n, seed=0, threads=threads)
     v.step(200)  # onto the floor
     k = max(20, steps // n)
     return median_rate(lambda: v.step(k), n * k, repeats)
 
 
-def bench_mujoco(n: int, threads: int, steps: int, repeats: int) -> float:
+def bench_mujoco(n: int, threads: int, steps: int, repeats: int) -> "tuple[float, float]":
     import mujoco
     from mujoco import rollout
 
@@ -142,18 +144,20 @@ def main() -> None:
         import mujoco
 
         print(f", MuJoCo {mujoco.__version__} (mujoco.rollout)", end="")
-    print("\n\nenv-steps/s, standing robot, dt 1 ms")
-    print(f"{'N':>4} {'hsl 1 thr':>11} {'hsl 2 thr':>11} {'eff/core':>9} {'MuJoCo 1':>11} {'MuJoCo 2':>11} "
-          f"{'eff/core':>9} {'hsl/MuJoCo (2 thr)':>19}")
+    print("\n\nenv-steps per wall second [per CPU second of this process], standing robot, dt 1 ms")
+    print(f"{'N':>4} {'hsl 1 thr':>17} {'hsl 2 thr':>17} {'eff/core':>9} {'MuJoCo 1 thr':>17} {'MuJoCo 2 thr':>17} "
+          f"{'eff/core':>9} {'hsl/MuJoCo 2 thr':>17}")
     for n in NS:
         h1 = bench_hsl(n, 1, args.steps, args.repeats)
         h2 = bench_hsl(n, 2, args.steps, args.repeats)
-        line = f"{n:>4} {h1:>11.0f} {h2:>11.0f} {h2 / (2 * h1):>9.2f}"
+        line = f"{n:>4} {h1[0]:>7.0f} [{h1[1]:>7.0f}] {h2[0]:>7.0f} [{h2[1]:>7.0f}] {h2[0] / (2 * h1[0]):>9.2f}"
         if not args.no_mujoco:
             m1 = bench_mujoco(n, 1, args.steps, args.repeats)
             m2 = bench_mujoco(n, 2, args.steps, args.repeats)
-            line += f" {m1:>11.0f} {m2:>11.0f} {m2 / (2 * m1):>9.2f} {h2 / m2:>19.2f}"
+            line += (f" {m1[0]:>7.0f} [{m1[1]:>7.0f}] {m2[0]:>7.0f} [{m2[1]:>7.0f}] {m2[0] / (2 * m1[0]):>9.2f}"
+                     f" {h2[0] / m2[0]:>6.2f} [{h2[1] / m2[1]:>6.2f}]")
         print(line, flush=True)
+    print("eff/core: wall rate on 2 threads / (2 x wall rate on 1 thread); 1.0 is perfect scaling")
     if not args.no_ray:
         try:
             import ray  # noqa: F401
