@@ -64,6 +64,9 @@
 //!   artificial turf (the rules' dimensions, turf friction, lines drawn, goals as colliders on request), and a ball
 //!   (a hollow sphere with rolling resistance, [`ball`]) that the robot can kick: [`Sim::ball_state`],
 //!   [`Sim::set_ball_state`], in the state, recorded on `/ball` and in `/tf` and `/scene`.
+//! - **Batches** ([`SimBatch`], [`batch`]): N independent sims of one `Arc<Model>` stepped across
+//!   threads (bit-identical for any thread count), batched goals (atomic over all envs) and batched
+//!   reads into flat caller-provided buffers, per-env reset; errors name the env ([`SimError::InEnv`]).
 //! - **Forces** ([`wrench`]): [`Sim::apply_wrench`] (world or body axes, at a point, for a duration),
 //!   [`Sim::apply_impulse`], [`Sim::active_wrenches`].
 //! - **Recording**: [`Sim::attach_recorder`] with the [`record`] module's MCAP [`Recorder`] (ROS 2
@@ -140,6 +143,7 @@
 #![warn(missing_docs)]
 
 pub mod ball;
+pub mod batch;
 pub mod bus;
 #[cfg(feature = "cli")]
 pub mod cli;
@@ -162,6 +166,7 @@ pub mod world;
 pub mod wrench;
 
 pub use ball::BallState;
+pub use batch::SimBatch;
 pub use config::Side;
 pub use description::RobotDescription;
 pub use error::SimError;
