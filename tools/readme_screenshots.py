@@ -4,9 +4,9 @@
     python tools/readme_screenshots.py [--out docs/img]
 
 viewer.png: the replay page of a recording of the motion of examples/fig5_tracking.py (squat, right-hand circle,
-head sweep), 2.5 s in. fig5.png: the live view of the same motion, its commanded-vs-encoder plot of the right
-knee after 4 s (the live view plots the goal register and the encoder, the paper's Fig. 5). Needs the [view] extra,
-the `playwright` package and Debian's chromium.
+head sweep) on the turf field with a ball in front of the robot, 2.5 s in. fig5.png: the same page's
+commanded-vs-encoder plot of the right knee (the goal register against the encoder, the paper's Fig. 5). Needs
+the [view] extra, the `playwright` package and Debian's chromium.
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ def main() -> None:
         page = browser.new_page(viewport={"width": 1280, "height": 800})
 
         rec = pathlib.Path(tmp) / "fig5_motion.mcap"
-        sim = hsl.Sim()
+        sim = hsl.Sim(field=True, ball=(0.35, -0.15))
         with sim.record(rec, every=10):
             drive(sim, traj, 6.0)
         replay = hsl.view.Replay(rec, port=free_port())
@@ -73,20 +73,8 @@ def main() -> None:
         page.wait_for_selector("canvas", timeout=120_000)
         time.sleep(20.0)
         page.screenshot(path=str(args.out / "viewer.png"), timeout=300_000)
-        replay.close()
-
-        sim = hsl.Sim()
-        viewer = sim.view(port=free_port())
-        viewer.joint.value = "r_knee"
-        page.goto(viewer.url)
-        page.wait_for_selector("canvas", timeout=120_000)
-        time.sleep(10.0)
-        drive(sim, traj, 4.0)
-        viewer.pause()
-        viewer._draw_plots()
-        time.sleep(3.0)
         page.locator(".uplot").first.screenshot(path=str(args.out / "fig5.png"), timeout=300_000)
-        viewer.close()
+        replay.close()
         browser.close()
     print(f"wrote {args.out / 'viewer.png'} and {args.out / 'fig5.png'}")
 
