@@ -23,7 +23,7 @@ use std::os::fd::{AsFd, OwnedFd};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use nix::poll::{PollFd, PollFlags, PollTimeout, poll};
+use nix::poll::{PollFd, PollFlags};
 use nix::sys::termios;
 
 use super::{BusError, FaultStats, SimBus, TimeMode};
@@ -426,13 +426,9 @@ impl Server {
         report: &mut ServeReport,
         events: &mut dyn FnMut(&ServeEvent),
     ) -> Result<usize, BusError> {
-        let ms = u16::try_from(timeout.as_millis().min(1000)).unwrap_or(1000);
-        // Round a sub-millisecond wait up, so that the real-time loop sleeps instead of spinning.
-        let ms = if timeout > Duration::ZERO && ms == 0 {
-            1
-        } else {
-            ms
-        };
+        // At most 1 s; to the nanosecond (ppoll), so that the real-time loop wakes when a step is due, not up
+        // to a millisecond after (poll's resolution, which made 14 % of the steps more than 1 ms late).
+        let ms = timeout.min(Duration::from_secs(1));
         let desc = self.describe();
         match &mut self.transport {
             Transport::Tcp {
@@ -538,8 +534,9 @@ impl Drop for Server {
     }
 }
 
-fn poll_fds(fds: &mut [PollFd], ms: u16, desc: &str) -> Result<(), BusError> {
-    match poll(fds, PollTimeout::from(ms)) {
+fn poll_fds(fds: &mut [PollFd], timeout: Duration, desc: &str) -> Result<(), BusError> {
+    let t = nix::sys::time::TimeSpec::from_duration(timeout);
+    match nix::poll::ppoll(fds, Some(t), None) {
         Ok(_) | Err(nix::errno::Errno::EINTR) => Ok(()),
         Err(e) => Err(BusError::io(format!("poll {desc}"), e.into())),
     }
