@@ -53,11 +53,7 @@ pub(crate) fn insert(physics: &mut PhysicsWorld, b: &BallOptions) -> BallHandles
         .density(0.0)
         .friction(b.friction)
         .restitution(0.0)
-        .collision_groups(InteractionGroups::new(
-            Group::GROUP_32,
-            Group::ALL,
-            InteractionTestMode::And,
-        ))
+        .collision_groups(crate::world::environment_groups())
         .build();
     let collider = physics
         .colliders

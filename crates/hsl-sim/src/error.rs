@@ -269,3 +269,22 @@ impl SimError {
         }
     }
 }
+
+/// `Ok` if `ok`, else [`SimError::InvalidParameter`] naming `name`, its `value` and the valid range `reason`: the
+/// range checks of the options' `validate`.
+pub(crate) fn check_parameter(
+    name: &'static str,
+    value: f64,
+    ok: bool,
+    reason: &'static str,
+) -> Result<(), SimError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(SimError::InvalidParameter {
+            name,
+            value,
+            reason,
+        })
+    }
+}

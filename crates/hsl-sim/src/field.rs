@@ -320,17 +320,7 @@ impl SceneOptions {
     /// Checks the ranges: field dimensions, friction, the ball's size, mass, deceleration and that it starts on the
     /// ground (inside the carpet on a field).
     pub fn validate(&self) -> Result<(), SimError> {
-        let p = |name, value: f64, ok: bool, reason| {
-            if ok {
-                Ok(())
-            } else {
-                Err(SimError::InvalidParameter {
-                    name,
-                    value,
-                    reason,
-                })
-            }
-        };
+        let p = crate::error::check_parameter;
         let mut half = [GROUND_HALF_EXTENT; 2];
         if let Ground::Field(f) = &self.ground {
             f.dimensions.validate()?;
@@ -473,11 +463,7 @@ pub(crate) fn insert_goals(
                 ))
                 .friction(0.5)
                 .restitution(0.0)
-                .collision_groups(InteractionGroups::new(
-                    Group::GROUP_32,
-                    Group::ALL,
-                    InteractionTestMode::And,
-                ))
+                .collision_groups(crate::world::environment_groups())
                 .build();
             physics
                 .colliders

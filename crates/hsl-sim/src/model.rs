@@ -124,17 +124,7 @@ impl Default for SimOptions {
 impl SimOptions {
     /// Checks the ranges.
     pub fn validate(&self) -> Result<(), SimError> {
-        let p = |name, value: f64, ok: bool, reason| {
-            if ok {
-                Ok(())
-            } else {
-                Err(SimError::InvalidParameter {
-                    name,
-                    value,
-                    reason,
-                })
-            }
-        };
+        let p = crate::error::check_parameter;
         p(
             "dt",
             self.dt,

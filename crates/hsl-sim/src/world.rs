@@ -31,6 +31,12 @@ pub struct World {
     pub rb_from_body: Vec<Pose>,
 }
 
+/// The collision groups of the environment (the floor or turf, the goals, the ball): bit 31, meeting every
+/// body.
+pub(crate) fn environment_groups() -> InteractionGroups {
+    InteractionGroups::new(Group::GROUP_32, Group::ALL, InteractionTestMode::And)
+}
+
 /// Builds the collision groups: body `i` is in group bit `i`, and filters out the bits of its
 /// excluded partners. The floor is bit 31 and meets every body. [`Model`] refuses self-collision
 /// with more than [`crate::model::MAX_SELF_COLLISION_BODIES`] bodies, so every body has its bit.
@@ -168,11 +174,7 @@ impl World {
             .friction(friction)
             .friction_combine_rule(rule)
             .restitution(0.0)
-            .collision_groups(InteractionGroups::new(
-                Group::GROUP_32,
-                Group::ALL,
-                InteractionTestMode::And,
-            ))
+            .collision_groups(environment_groups())
             .build();
         let floor = physics
             .colliders

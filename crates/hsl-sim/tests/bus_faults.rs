@@ -73,6 +73,12 @@ fn read_position(sim: &mut Sim, bus: &mut SimBus, id: u8) -> Decoded {
 
 /// A 1.0 SYNC_WRITE of every servo's goal at its present position (holds the pose, torque on): one cycle.
 fn hold(sim: &mut Sim, bus: &mut SimBus) {
+    let goals = sim.encoder_ticks();
+    sync_write_goals(sim, bus, &goals);
+}
+
+/// A 1.0 SYNC_WRITE of every servo's goal, `goals[j]` for the servo of model joint j [ticks]: one cycle.
+fn sync_write_goals(sim: &mut Sim, bus: &mut SimBus, goals: &[u16]) {
     let mut params = vec![30, 2];
     let servos: Vec<(u8, usize)> = bus
         .devices()
@@ -83,7 +89,7 @@ fn hold(sim: &mut Sim, bus: &mut SimBus) {
         .collect();
     for (id, j) in servos {
         params.push(id);
-        params.extend_from_slice(&sim.encoder_ticks()[j].to_le_bytes());
+        params.extend_from_slice(&goals[j].to_le_bytes());
     }
     assert!(
         send(sim, bus, 254, code::SYNC_WRITE, params)
@@ -408,24 +414,9 @@ fn recovered_knees_lift_the_robot_again() {
         }
         let z_before = sim.base_pose().translation.z;
         let goals: Vec<u16> = sim.encoder_ticks();
-        let servos: Vec<(u8, usize)> = bus
-            .devices()
-            .filter_map(|(d, s)| match s {
-                Slot::Servo(j) => Some((d.id(), j)),
-                _ => None,
-            })
-            .collect();
-        let command = |sim: &mut Sim, bus: &mut SimBus| {
-            let mut params = vec![30, 2];
-            for &(id, j) in &servos {
-                params.push(id);
-                params.extend_from_slice(&goals[j].to_le_bytes());
-            }
-            send(sim, bus, 254, code::SYNC_WRITE, params);
-        };
         let mut z_low = f64::INFINITY;
         for cycle in 60..250 {
-            command(&mut sim, &mut bus);
+            sync_write_goals(&mut sim, &mut bus, &goals);
             z_low = z_low.min(sim.base_pose().translation.z);
             if rewrite && cycle == 100 {
                 for id in knees {
