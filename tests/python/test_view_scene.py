@@ -250,3 +250,42 @@ def test_live_viewer_rejects_a_bad_rate_or_budget():
     for kwargs in ({"rate": 0.0}, {"rate": float("nan")}, {"budget": 0.0}, {"budget": 1.5}):
         with pytest.raises(ValueError, match="rate|budget"):
             hsl.view.Viewer(sim, **kwargs)
+
+
+def test_a_field_recording_holds_the_turf_lines_goals_and_ball_for_foxglove(tmp_path):
+    """On the turf field with goals and a ball, the SceneUpdate (public decoder) holds the turf as a world-frame
+    cube of the carpet's size, the lines and goals in the world frame, and the ball as a sphere locked to the
+    `ball` frame, which /tf moves as the ball rolls."""
+    path = tmp_path / "field.mcap"
+    sim = hsl.Sim(noise=False, field=True, goals=True, ball=(0.6, 0.0))
+    sim.set_ball((0.6, 0.0, 0.07), velocity=(1.0, 0.0, 0.0))
+    with sim.record(path, every=10):
+        sim.step(300)
+    _, _, msg = scene_message(path)
+    ids = {e.id: e for e in msg.entities}
+    assert {"field/turf", "field/lines", "field/goals", "ball"} <= set(ids) and "floor" not in ids
+    turf = ids["field/turf"]
+    assert turf.frame_id == "world" and len(turf.cubes) == 1
+    size = turf.cubes[0].size
+    assert (size.x, size.y) == pytest.approx((11.0, 8.0)), "9 x 6 m and a 1 m border"
+    assert turf.cubes[0].pose.position.z + size.z / 2 == pytest.approx(0.0, abs=1e-9), "the turf's top at z = 0"
+    assert ids["field/lines"].frame_id == "world" and ids["field/goals"].frame_id == "world"
+    ball = ids["ball"]
+    radius = next(e for e in sim.scene() if e["id"] == "ball")["primitives"][0]["radius"]
+    assert ball.frame_id == "ball" and ball.frame_locked and ball.spheres
+    # The ball itself (a smaller dark patch marks its spin), of the simulated ball's diameter.
+    assert max(s.size.x for s in ball.spheres) == pytest.approx(2 * radius, rel=1e-9)
+    assert ball.spheres[0].pose.position.x == 0.0 and ball.spheres[0].size.x == pytest.approx(2 * radius)
+    # The ball's frame moves on /tf: it rolled forward.
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        xs = [t.transform.translation.x for _, _, _, m in reader.iter_decoded_messages(topics=["/tf"])
+              for t in m.transforms if t.child_frame_id == "ball"]
+    assert len(xs) >= 25 and xs[-1] > xs[0] + 0.1, (xs[0], xs[-1])
+    fx = pytest.importorskip("foxglove.messages")
+    s = ball.spheres[0]
+    encoded = fx.SceneUpdate(entities=[fx.SceneEntity(
+        frame_id=ball.frame_id, id=ball.id, frame_locked=True,
+        spheres=[fx.SpherePrimitive(size=fx.Vector3(x=s.size.x, y=s.size.y, z=s.size.z),
+                                    color=fx.Color(r=s.color.r, g=s.color.g, b=s.color.b, a=s.color.a))])]).encode()
+    assert len(encoded) > 20
