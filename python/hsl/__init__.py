@@ -5,8 +5,8 @@
   models, and MCAP recording.
 - :mod:`hsl.motion`: the walking engines (Darwin-OP / OP3 walking module, ZMP preview control) as
   objects with their parameters by the framework's names, ticked on their own or stepping a Sim.
-- :mod:`hsl.envs`: the Gymnasium environments ``hsl/Stand-v0`` and ``hsl/Walk-v0`` (registered on
-  ``import hsl`` when gymnasium is installed).
+- :mod:`hsl.envs`: the Gymnasium environments ``hsl/Stand-v0`` and ``hsl/Walk-v0`` (registered with
+  gymnasium when both are imported, in either order; ``import hsl`` itself does not import gymnasium).
 
 Units are SI (m, kg, s, N, N m, rad, rad/s) everywhere; joint arrays are in Darwin-OP ID order
 (index = ID - 1). Every array hsl returns is a new array (a copy), never a view into the simulation.
@@ -28,6 +28,8 @@ Quick start::
         sim.step(500)                                # GIL released: other threads keep running
     print(sim.fsr.sum(), sim.imu_accel, sim.encoder_ticks)
 """
+
+import sys
 
 from ._hsl import (
     __version__,
@@ -283,13 +285,42 @@ __all__ = [
 ]
 
 
-def _register_gym_envs() -> None:
-    import importlib.util
+class _RegisterOnGymnasiumImport:
+    """A meta-path finder that registers hsl's envs right after ``import gymnasium`` completes, so that
+    ``import hsl`` does not import gymnasium (about 200 ms) for scripts that never use it. It wraps the loader of
+    the real ``gymnasium`` spec and removes itself once gymnasium is imported."""
 
-    if importlib.util.find_spec("gymnasium") is not None:
+    def find_spec(self, name: str, path: object = None, target: object = None) -> object:
+        if name != "gymnasium":
+            return None
+        import importlib.machinery
+
+        sys.meta_path.remove(self)
+        spec = importlib.machinery.PathFinder.find_spec(name, path)  # type: ignore[arg-type]
+        if spec is None or spec.loader is None:
+            return spec
+        loader = spec.loader
+        exec_module = loader.exec_module
+
+        def exec_and_register(module: object) -> None:
+            exec_module(module)  # type: ignore[arg-type]
+            from .envs import register_envs
+
+            register_envs()
+
+        loader.exec_module = exec_and_register  # type: ignore[method-assign]
+        return spec
+
+
+def _register_gym_envs() -> None:
+    """Registers the envs now if gymnasium is imported already, else when it is (``gymnasium.make("hsl/...")``
+    works in either import order)."""
+    if "gymnasium" in sys.modules:
         from .envs import register_envs
 
         register_envs()
+    elif not any(isinstance(f, _RegisterOnGymnasiumImport) for f in sys.meta_path):
+        sys.meta_path.insert(0, _RegisterOnGymnasiumImport())
 
 
 _register_gym_envs()

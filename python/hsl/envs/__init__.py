@@ -1,6 +1,7 @@
 """Gymnasium environments of hsl (needs ``pip install gymnasium``, or ``pip install hsl[gym]``).
 
-``import hsl`` registers them when gymnasium is installed: ``gymnasium.make("hsl/Stand-v0")`` builds
+They are registered once both ``hsl`` and ``gymnasium`` are imported, in either order (``import hsl`` does not
+import gymnasium itself, to keep its start-up short): ``gymnasium.make("hsl/Stand-v0")`` builds
 :class:`hsl.envs.stand.StandEnv` (standing balance), ``gymnasium.make("hsl/Walk-v0")``
 :class:`hsl.envs.walk.WalkEnv` (velocity-command following on the walking engine). Both render with
 ``render_mode="rgb_array"`` (:mod:`hsl.render`). ``gymnasium.make_vec("hsl/Stand-v0", num_envs=8,
