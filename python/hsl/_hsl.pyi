@@ -1134,9 +1134,30 @@ class VecSim:
         dt: Optional[float] = None,
         noise: bool = True,
         fixed_base: bool = False,
+        field: bool = False,
+        goals: bool = False,
+        ball: Optional[Sequence[float]] = None,
+        ball_size: int = 1,
     ) -> None:
         """``n`` >= 1 envs; ``threads`` OS threads for ``step`` (default: every core); ``dt``,
-        ``noise``, ``fixed_base`` as in :class:`Sim`."""
+        ``noise``, ``fixed_base`` and the scene (``field``, ``goals``, ``ball``, ``ball_size``) as in
+        :class:`Sim`."""
+    @property
+    def has_ball(self) -> bool:
+        """Whether the envs have a ball."""
+    def ball_position(self) -> _F64:
+        """(n, 3) the balls' centres [m], world (= field) frame (:class:`NoBallError` without a ball)."""
+    def ball_velocity(self) -> _F64:
+        """(n, 3) the balls' velocities [m/s] (:class:`NoBallError` without a ball)."""
+    def set_ball(
+        self,
+        i: int,
+        position: Sequence[float],
+        velocity: Sequence[float] = ...,
+        angular_velocity: Sequence[float] = ...,
+    ) -> None:
+        """Puts env ``i``'s ball at ``position`` (x, y) on the ground or (x, y, z) [m], with ``velocity``
+        [m/s] and ``angular_velocity`` [rad/s] (as :meth:`Sim.set_ball`); nothing changes on an error."""
     def __len__(self) -> int: ...
     @property
     def num_envs(self) -> int:

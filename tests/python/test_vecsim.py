@@ -221,3 +221,33 @@ def test_step_releases_the_gil():
     during = [t for t in ticks if t0 < t < t1]
     # The counter thread ran during the step: at least a third of the ~1 ms ticks that fit in it.
     assert len(during) >= (t1 - t0) / 0.001 / 3, (len(during), t1 - t0)
+
+
+def test_envs_on_the_field_with_a_ball_equal_lone_sims_and_pickle():
+    """The scene keywords of Sim: each env's ball follows a lone Sim's of its seed bit for bit; set_ball moves
+    one env's ball only; a pickled VecSim keeps the field and the balls; no ball is NoBallError."""
+    v = hsl.VecSim(2, seed=5, threads=2, field=True, ball=(0.5, 0.0))
+    assert v.has_ball
+    v.set_ball(1, (0.5, 0.3), velocity=(1.0, 0.0, 0.0))
+    lone = hsl.Sim(seed=6, field=True, ball=(0.5, 0.0))
+    lone.set_ball((0.5, 0.3), velocity=(1.0, 0.0, 0.0))
+    v.step(300)
+    lone.step(300)
+    p = v.ball_position()
+    assert p.shape == (2, 3) and p.dtype == np.float64
+    assert np.array_equal(p[1], lone.ball_position) and np.array_equal(v.ball_velocity()[1], lone.ball_velocity)
+    assert p[0][0] == pytest.approx(0.5, abs=1e-6), "env 0's ball rests where it was put"
+    assert p[1][0] > 0.6, "env 1's ball rolled (sliding into rolling: 0.6 of 1 m/s for a hollow sphere)"
+    w = pickle.loads(pickle.dumps(v))
+    assert w.has_ball and np.array_equal(w.ball_position(), p)
+    w.step(100)
+    v.step(100)
+    assert np.array_equal(w.ball_position(), v.ball_position())
+    with pytest.raises(hsl.NoBallError):
+        hsl.VecSim(1).ball_position()
+    with pytest.raises(hsl.NoBallError):
+        hsl.VecSim(1).set_ball(0, (0.0, 0.0))
+    with pytest.raises(hsl.ArgumentError):
+        hsl.VecSim(1, goals=True)
+    with pytest.raises(hsl.ArgumentError, match="i"):
+        v.set_ball(2, (0.0, 0.0))

@@ -36,17 +36,17 @@ fn options(dt: Option<f64>, noise: bool, fixed_base: bool, scene: &Scene) -> Sim
 /// The scene keywords of `Sim(...)`: `field`, `goals`, `ball` (x, y) or None, `ball_size`.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Scene {
-    field: bool,
-    goals: bool,
-    ball: Option<[f64; 2]>,
-    ball_size: u8,
+    pub(crate) field: bool,
+    pub(crate) goals: bool,
+    pub(crate) ball: Option<[f64; 2]>,
+    pub(crate) ball_size: u8,
     options: hsl_sim::SceneOptions,
 }
 
 impl Scene {
     /// The scene of the keywords; `goals` without `field` and a ball of another length than 2 are
     /// `ArgumentError`s, a ball off the ground or a bad size an `InvalidParameterError`.
-    fn new(
+    pub(crate) fn new(
         py: Python<'_>,
         field: bool,
         goals: bool,
@@ -695,23 +695,7 @@ impl PySim {
         velocity: Vec<f64>,
         angular_velocity: Vec<f64>,
     ) -> PyResult<()> {
-        let Some(b) = self.model().options.scene.ball else {
-            let e = hsl_sim::SimError::NoBall("set_ball");
-            return Err(errors::sim_err(py, &e));
-        };
-        let p = match position.len() {
-            2 => [position[0], position[1], b.radius],
-            _ => vec3(py, "ball position (x, y) or (x, y, z)", position)?,
-        };
-        let state = hsl_sim::BallState {
-            position: Vector::from_array(p),
-            velocity: Vector::from_array(vec3(py, "ball velocity", velocity)?),
-            angular_velocity: Vector::from_array(vec3(
-                py,
-                "ball angular velocity",
-                angular_velocity,
-            )?),
-        };
+        let state = ball_state_arg(py, self.model(), position, velocity, angular_velocity)?;
         self.sim
             .set_ball_state(&state)
             .map_err(|e| errors::sim_err(py, &e))
@@ -1342,4 +1326,29 @@ impl PyRecorder {
     fn __repr__(&self) -> String {
         format!("Recorder({:?})", self.path)
     }
+}
+
+/// The ball state of `set_ball`'s arguments: `position` (x, y) resting on the ground or (x, y, z), `velocity`
+/// and `angular_velocity` (3 each), for a Sim (or VecSim env) of `model`; `NoBallError` without a ball,
+/// `WrongLengthError` for another length.
+pub(crate) fn ball_state_arg(
+    py: Python<'_>,
+    model: &Model,
+    position: Vec<f64>,
+    velocity: Vec<f64>,
+    angular_velocity: Vec<f64>,
+) -> PyResult<hsl_sim::BallState> {
+    let Some(b) = model.options.scene.ball else {
+        let e = hsl_sim::SimError::NoBall("set_ball");
+        return Err(errors::sim_err(py, &e));
+    };
+    let p = match position.len() {
+        2 => [position[0], position[1], b.radius],
+        _ => vec3(py, "ball position (x, y) or (x, y, z)", position)?,
+    };
+    Ok(hsl_sim::BallState {
+        position: Vector::from_array(p),
+        velocity: Vector::from_array(vec3(py, "ball velocity", velocity)?),
+        angular_velocity: Vector::from_array(vec3(py, "ball angular velocity", angular_velocity)?),
+    })
 }

@@ -137,6 +137,20 @@ impl PyVecSim {
     }
 
     /// A batch read of `width` values per env as an (n, width) array.
+    /// (n, 3) of one ball quantity, env by env; `NoBallError` without a ball.
+    fn ball_rows<'py>(
+        &self,
+        py: Python<'py>,
+        f: impl Fn(&hsl_sim::BallState) -> [f64; 3],
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let mut v = Vec::with_capacity(3 * self.batch.len());
+        for s in self.batch.sims() {
+            let b = s.ball_state().map_err(|e| errors::sim_err(py, &e))?;
+            v.extend_from_slice(&f(&b));
+        }
+        shaped(py, v, &[self.batch.len(), 3])
+    }
+
     fn rows(
         &self,
         py: Python<'_>,
@@ -185,7 +199,8 @@ impl PyVecSim {
     /// threads (default: every core). `dt`, `noise` and `fixed_base` as in `Sim()`; all envs share one
     /// model. The results do not depend on `threads`.
     #[new]
-    #[pyo3(signature = (n, seed=None, threads=None, dt=None, noise=true, fixed_base=false))]
+    #[pyo3(signature = (n, seed=None, threads=None, dt=None, noise=true, fixed_base=false, field=false, goals=false, ball=None, ball_size=1))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         n: &Bound<'_, PyAny>,
@@ -194,6 +209,10 @@ impl PyVecSim {
         dt: Option<f64>,
         noise: bool,
         fixed_base: bool,
+        field: bool,
+        goals: bool,
+        ball: Option<Vec<f64>>,
+        ball_size: u8,
     ) -> PyResult<Self> {
         let n = errors::u64_arg(n, "n")?;
         if n == 0 {
@@ -205,8 +224,7 @@ impl PyVecSim {
             dt,
             noise,
             fixed_base,
-            // The flat floor: VecSim has no scene keywords yet.
-            scene: Scene::default(),
+            scene: Scene::new(py, field, goals, ball, ball_size)?,
         };
         let model = origin.model(py)?;
         let mut batch = py
@@ -525,6 +543,47 @@ impl PyVecSim {
         shaped(py, v, &[self.batch.len()])
     }
 
+    /// Whether the envs have a ball (`ball=(x, y)` at construction).
+    #[getter]
+    fn has_ball(&self) -> bool {
+        self.batch.model().options.scene.ball.is_some()
+    }
+
+    /// (n, 3) the balls' centres [m], world (= field) frame (copy; `NoBallError` without a ball).
+    fn ball_position<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.ball_rows(py, |b| b.position.to_array())
+    }
+
+    /// (n, 3) the balls' velocities [m/s], world frame (copy; `NoBallError` without a ball).
+    fn ball_velocity<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.ball_rows(py, |b| b.velocity.to_array())
+    }
+
+    /// Puts env `i`'s ball at `position` [m], (x, y) resting on the ground or (x, y, z), with `velocity`
+    /// [m/s] and `angular_velocity` [rad/s], as `Sim.set_ball` (the error names the env); nothing changes on
+    /// an error.
+    #[pyo3(signature = (i, position, velocity=vec![0.0; 3], angular_velocity=vec![0.0; 3]))]
+    fn set_ball(
+        &mut self,
+        py: Python<'_>,
+        i: i64,
+        position: Vec<f64>,
+        velocity: Vec<f64>,
+        angular_velocity: Vec<f64>,
+    ) -> PyResult<()> {
+        let i = env_arg(i, self.batch.len(), "i")?;
+        let state = crate::sim::ball_state_arg(
+            py,
+            self.batch.model(),
+            position,
+            velocity,
+            angular_velocity,
+        )?;
+        let sim = self.batch.sim_mut(i).map_err(|e| errors::sim_err(py, &e))?;
+        sim.set_ball_state(&state)
+            .map_err(|e| errors::sim_err(py, &e.in_env(i)))
+    }
+
     /// A copy of env `i` as a `Sim` (its full state; picklable, steps on independently of this VecSim).
     fn sim(&self, i: i64) -> PyResult<PySim> {
         let i = env_arg(i, self.batch.len(), "i")?;
@@ -564,12 +623,17 @@ impl PyVecSim {
             .iter()
             .map(|s| PyBytes::new(py, &s.state().to_bytes()))
             .collect();
+        let sc = &self.origin.scene;
         let args = (
             self.origin.dt,
             self.origin.noise,
             self.origin.fixed_base,
             self.batch.threads(),
             states,
+            sc.field,
+            sc.goals,
+            sc.ball.map(|b| b.to_vec()),
+            sc.ball_size,
         )
             .into_pyobject(py)?;
         Ok((f, args))
@@ -578,6 +642,8 @@ impl PyVecSim {
 
 /// Unpickles a `VecSim` (its `__reduce__`).
 #[pyfunction]
+#[pyo3(signature = (dt, noise, fixed_base, threads, states, field=false, goals=false, ball=None, ball_size=1))]
+#[allow(clippy::too_many_arguments)]
 pub fn _vecsim_from_pickle(
     py: Python<'_>,
     dt: Option<f64>,
@@ -585,14 +651,17 @@ pub fn _vecsim_from_pickle(
     fixed_base: bool,
     threads: usize,
     states: Vec<Vec<u8>>,
+    field: bool,
+    goals: bool,
+    ball: Option<Vec<f64>>,
+    ball_size: u8,
 ) -> PyResult<PyVecSim> {
     let origin = Origin {
         urdf: None,
         dt,
         noise,
         fixed_base,
-        // The flat floor: VecSim has no scene keywords yet.
-        scene: Scene::default(),
+        scene: Scene::new(py, field, goals, ball, ball_size)?,
     };
     let model = origin.model(py)?;
     let sims = states
