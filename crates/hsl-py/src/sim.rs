@@ -181,12 +181,12 @@ fn shaped<'py, T: numpy::Element>(
 }
 
 /// A `seed` argument: any Python integer 0..=2^64-1 (an `ArgumentError` otherwise), `None` for 0.
-fn seed_arg(seed: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
+pub(crate) fn seed_arg(seed: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
     seed.map_or(Ok(0), |s| errors::u64_arg(s, "seed"))
 }
 
 /// The unit of a goal: `"rad"` or `"ticks"`.
-fn ticks_unit(unit: &str) -> PyResult<bool> {
+pub(crate) fn ticks_unit(unit: &str) -> PyResult<bool> {
     match unit {
         "rad" => Ok(false),
         "ticks" => Ok(true),

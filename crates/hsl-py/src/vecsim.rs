@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
 use crate::errors;
-use crate::sim::{Origin, PySim, Scene};
+use crate::sim::{Origin, PySim, Scene, seed_arg, ticks_unit};
 
 /// N independent simulations of the built-in robot in one process.
 #[pyclass(module = "hsl", name = "VecSim")]
@@ -218,7 +218,7 @@ impl PyVecSim {
         if n == 0 {
             return Err(errors::arg_err("n = 0: a VecSim has at least one env"));
         }
-        let seed = seed.map_or(Ok(0), |s| errors::u64_arg(s, "seed"))?;
+        let seed = seed_arg(seed)?;
         let origin = Origin {
             urdf: None,
             dt,
@@ -396,15 +396,7 @@ impl PyVecSim {
     /// env (`GoalNotFiniteError`, ... with `env` set) and changes no goal of any env.
     #[pyo3(signature = (values, unit="rad"))]
     fn set_goals(&mut self, py: Python<'_>, values: &Bound<'_, PyAny>, unit: &str) -> PyResult<()> {
-        let ticks = match unit {
-            "rad" => false,
-            "ticks" => true,
-            _ => {
-                return Err(errors::arg_err(format!(
-                    "unit: expected 'rad' or 'ticks', got {unit:?}"
-                )));
-            }
-        };
+        let ticks = ticks_unit(unit)?;
         let (n, nj) = (self.batch.len(), self.nj());
         let a = f64_array_arg(values, "values", &[n, nj])?;
         let v = a.as_slice()?;
