@@ -964,7 +964,7 @@ class WalkParams:
     p_gain: int  # leg servos' P gain register the framework writes [0..254]
     i_gain: int
     d_gain: int
-    # ZMP preview walk (zmp.toml, top level; preview.* and balance.* through getattr/setattr)
+    # ZMP preview walk (zmp.toml, top level; preview.*, balance.* and compliance.* through getattr/setattr)
     step_period: float  # [s]
     com_height: float  # [m]
     foot_separation: float  # [m]
@@ -974,6 +974,7 @@ class WalkParams:
     zmp_y: float  # [m]
     shift_time: float  # [s]
     start_delay: float  # [s]
+    zmp_lead: float  # ZMP reference on the next foot this long before the double support ends [s]
     max_step_forward: float  # [m]
     max_step_backward: float  # [m]
     max_step_side: float  # [m]

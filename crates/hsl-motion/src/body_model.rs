@@ -116,6 +116,8 @@ pub struct BodyModel {
     /// The ankle centre (intersection of the ankle axes) in the sole frame, per side [m].
     ankle_in_sole: [Vector3<f64>; 2],
     masses: Vec<MassPoint>,
+    /// Per mass point, the leg link it is on: (side as usize, position in the leg chain, 0 = hip yaw's child).
+    leg_mass: Vec<Option<(usize, usize)>>,
     total_mass: f64,
     soles: [SoleRect; 2],
     gyro: GyroLayout,
@@ -314,8 +316,22 @@ impl BodyModel {
         let head: [usize; 2] = gather(ChainId::Head)
             .try_into()
             .map_err(|_| robot_err("<kinematics>", "a head chain without 2 joints"))?;
+        let leg_joints = [leg(Side::Right)?, leg(Side::Left)?];
+        // frame `id` (1..=20) of forward_all is the child link of the joint with servo ID `id`
+        let leg_mass = masses
+            .iter()
+            .map(|p| {
+                (0..2).find_map(|s| {
+                    leg_joints[s]
+                        .iter()
+                        .position(|&j| j + 1 == p.frame)
+                        .map(|m| (s, m))
+                })
+            })
+            .collect();
         Ok(BodyModel {
-            leg_joints: [leg(Side::Right)?, leg(Side::Left)?],
+            leg_joints,
+            leg_mass,
             arm_joints: [arm(Side::Right)?, arm(Side::Left)?],
             head_joints: head,
             limits: kin.joint_limits(),
@@ -429,6 +445,51 @@ impl BodyModel {
             soles[side as usize] = self.kin.chain(chain_of(side)).chest_from_tip(&ql)?;
         }
         Ok(soles)
+    }
+
+    /// The torque each leg servo must apply to hold its leg still under gravity and a ground force on each
+    /// sole, `[right, left]`, joints in chain order (hip yaw .. ankle roll) [N m, about +q].
+    ///
+    /// `frames` is [`RobotModel::forward_all`] of `q` (as [`BodyModel::com_in_chest`] leaves it), `down` the
+    /// gravity direction in the chest frame (unit), `grf[s] = (force, point)` the ground's force on sole `s`
+    /// and where it acts, in the chest frame [N, m]. Each joint carries the moment, about its axis, of what acts
+    /// on the links beyond it: the ground force and the weights of those links (their accelerations are left
+    /// out: a quasi-static load). Joint `k` moves by `-torque / stiffness` when a servo of that stiffness holds
+    /// its goal, which is what compliance compensation adds back.
+    pub fn leg_load_torques(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        frames: &[IsometryMatrix3<f64>],
+        down: &Vector3<f64>,
+        grf: &[(Vector3<f64>, Vector3<f64>); 2],
+    ) -> Result<[[f64; 6]; 2], MotionError> {
+        const G: f64 = 9.80665;
+        let mut out = [[0.0; 6]; 2];
+        for side in [Side::Right, Side::Left] {
+            let s = side as usize;
+            let idx = &self.leg_joints[s];
+            let chain = self.kin.chain(chain_of(side));
+            let ql: [f64; 6] = std::array::from_fn(|k| q[idx[k]]);
+            let mut jf = [IsometryMatrix3::identity(); 6];
+            chain.joint_frames(&ql, &mut jf)?;
+            for (k, f) in jf.iter().enumerate() {
+                let o = f.translation.vector;
+                let axis = f.rotation.matrix().column(2) * chain.joints()[k].sign;
+                let (force, at) = &grf[s];
+                let mut moment = (at - o).cross(force);
+                for (p, on) in self.masses.iter().zip(&self.leg_mass) {
+                    if let Some((ps, m)) = *on
+                        && ps == s
+                        && m >= k
+                    {
+                        let c = (frames[p.frame] * Point3::from(p.com)).coords;
+                        moment += (c - o).cross(&(down * (p.mass * G)));
+                    }
+                }
+                out[s][k] = -axis.dot(&moment);
+            }
+        }
+        Ok(out)
     }
 
     /// The name of joint `index` (ID - 1).
@@ -605,6 +666,64 @@ fn gyro_layout(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The load torques against virtual work: holding the chest still, the servo torque that balances
+    /// constant forces is `tau_k = -sum_i F_i . d r_i / d q_k` (r_i where force i acts, moving with the leg),
+    /// by central differences of the forward kinematics.
+    #[test]
+    fn leg_load_torques_equal_the_virtual_work_of_the_forces() {
+        let b = BodyModel::builtin().unwrap();
+        let mut q = [0.0; NUM_JOINTS];
+        for (k, v) in q.iter_mut().enumerate() {
+            *v = 0.3 * ((k as f64) * 1.7).sin();
+        }
+        let down = Vector3::new(0.1, -0.2, -1.0).normalize();
+        // ground forces at points fixed in each sole frame
+        let in_sole = [
+            Vector3::new(0.02, 0.01, 0.0),
+            Vector3::new(-0.01, -0.015, 0.0),
+        ];
+        let forces = [Vector3::new(3.0, -1.0, 40.0), Vector3::new(-2.0, 4.0, 25.0)];
+        let points = |q: &[f64; NUM_JOINTS]| -> [Vector3<f64>; 2] {
+            let soles = b.chest_from_soles(q).unwrap();
+            [0, 1].map(|s| (soles[s] * Point3::from(in_sole[s])).coords)
+        };
+        let work = |q: &[f64; NUM_JOINTS]| -> f64 {
+            let frames = b.kin().forward_all_vec(q).unwrap();
+            let p = points(q);
+            let mut w = forces[0].dot(&p[0]) + forces[1].dot(&p[1]);
+            for (m, on) in b.masses.iter().zip(&b.leg_mass) {
+                if on.is_some() {
+                    let c = (frames[m.frame] * Point3::from(m.com)).coords;
+                    w += (down * (m.mass * 9.80665)).dot(&c);
+                }
+            }
+            w
+        };
+        let frames = b.kin().forward_all_vec(&q).unwrap();
+        let p = points(&q);
+        let tau = b
+            .leg_load_torques(&q, &frames, &down, &[(forces[0], p[0]), (forces[1], p[1])])
+            .unwrap();
+        let h = 1e-6;
+        for side in [Side::Right, Side::Left] {
+            for (k, &j) in b.leg_joints(side).iter().enumerate() {
+                let (mut qp, mut qm) = (q, q);
+                qp[j] += h;
+                qm[j] -= h;
+                let expect = -(work(&qp) - work(&qm)) / (2.0 * h);
+                let got = tau[side as usize][k];
+                assert!(
+                    (got - expect).abs() < 1e-6 * (1.0 + expect.abs()),
+                    "{side:?} joint {k}: {got} against {expect}"
+                );
+                assert!(
+                    expect.abs() > 1e-3,
+                    "{side:?} joint {k} carries no load: a weak test"
+                );
+            }
+        }
+    }
 
     #[test]
     fn builtin_body_has_the_documented_dimensions() {

@@ -87,7 +87,7 @@ pub struct MotionOutput {
     /// Joint goals in Darwin-OP ID order (`goals[id - 1]`), servo convention q = (ticks − 2048)·2π/4096 [rad].
     pub goals: [f64; NUM_JOINTS],
     /// The joint-space terms included in `goals` that are not part of the planned foot poses: the Darwin
-    /// pelvis offset and the gyro balance feedback [rad]. `goals - joint_offsets` is exactly the inverse
+    /// pelvis offset, the gyro balance feedback and the ZMP walk's compliance compensation [rad]. `goals - joint_offsets` is exactly the inverse
     /// kinematics of `chest_from_sole` (and the posture of the arms and head).
     pub joint_offsets: [f64; NUM_JOINTS],
     /// Engine time since it was created or reset [s].

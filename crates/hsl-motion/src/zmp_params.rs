@@ -7,6 +7,26 @@ use serde::Deserialize;
 use crate::error::MotionError;
 use crate::settings::{toml_error, toml_key_line};
 
+/// The line of `key` in `text`, `table.key` looked for after the `[table]` header (1-based).
+fn toml_dotted_key_line(text: &str, key: &str) -> Option<usize> {
+    let Some((table, k)) = key.split_once('.') else {
+        return toml_key_line(text, key);
+    };
+    let header = text.lines().position(|l| {
+        l.trim_start()
+            .strip_prefix('[')
+            .and_then(|r| r.split(']').next())
+            .is_some_and(|t| t.trim() == table)
+    })?;
+    let rest: String = text
+        .lines()
+        .skip(header + 1)
+        .take_while(|l| !l.trim_start().starts_with('['))
+        .collect::<Vec<_>>()
+        .join("\n");
+    toml_key_line(&rest, k).map(|l| l + header + 1)
+}
+
 /// The built-in MRL-HSL ZMP walk (`assets/robots/mrl_hsl/walking/zmp.toml`).
 pub const BUILTIN_ZMP_TOML: &str = include_str!(concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -39,6 +59,60 @@ pub struct ZmpBalance {
     pub ankle_roll: f64,
 }
 
+/// Compliance compensation of the ZMP walk: each leg goal is offset by `gain · τ / stiffness`, where `τ` is the
+/// torque the servo must apply to carry the planned quasi-static load (the robot's weight and the COM's planned
+/// acceleration through the soles, the legs' own weight) and `stiffness` the servo's torque per rad of position
+/// error at the gains the walk runs with. A position servo holding a load sags by `τ / stiffness`; this puts
+/// the joint where the plan has it. Missing in a file: off (`gain = 0`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ZmpCompliance {
+    /// Fraction of the expected deflection added to the goals (0: off) [1].
+    pub gain: f64,
+    /// Hip yaw servo stiffness [N m/rad].
+    pub hip_yaw: f64,
+    /// Hip roll servo stiffness [N m/rad].
+    pub hip_roll: f64,
+    /// Hip pitch servo stiffness [N m/rad].
+    pub hip_pitch: f64,
+    /// Knee servo stiffness [N m/rad].
+    pub knee: f64,
+    /// Ankle pitch servo stiffness [N m/rad].
+    pub ankle_pitch: f64,
+    /// Ankle roll servo stiffness [N m/rad].
+    pub ankle_roll: f64,
+}
+
+impl ZmpCompliance {
+    /// The stiffness of the leg joints in chain order (hip yaw .. ankle roll) [N m/rad].
+    pub fn stiffness(&self) -> [f64; 6] {
+        [
+            self.hip_yaw,
+            self.hip_roll,
+            self.hip_pitch,
+            self.knee,
+            self.ankle_pitch,
+            self.ankle_roll,
+        ]
+    }
+}
+
+impl Default for ZmpCompliance {
+    /// Off (`gain = 0`), with the stiffness of an MX-106 at P = 32 (42.8 N m/rad, see `zmp.toml`).
+    fn default() -> ZmpCompliance {
+        let k = 42.8;
+        ZmpCompliance {
+            gain: 0.0,
+            hip_yaw: k,
+            hip_roll: k,
+            hip_pitch: k,
+            knee: k,
+            ankle_pitch: k,
+            ankle_roll: k,
+        }
+    }
+}
+
 /// The ZMP walk's parameters.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -68,6 +142,11 @@ pub struct ZmpParams {
     /// Time from a start command to the first weight shift, the ZMP reference held between the feet (so that
     /// the preview can set the centre of mass moving first) [s].
     pub start_delay: f64,
+    /// How long before the end of each double support the ZMP reference reaches the next stance foot, so
+    /// that the weight is on it when the other foot lifts despite the servos' lag (at most the double support
+    /// less one control period; 0 in a file without it) [s].
+    #[serde(default)]
+    pub zmp_lead: f64,
     /// Largest step forward, per step [m].
     pub max_step_forward: f64,
     /// Largest step backward, per step (positive) [m].
@@ -82,6 +161,9 @@ pub struct ZmpParams {
     pub preview: PreviewParams,
     /// Gyro balance feedback gains.
     pub balance: ZmpBalance,
+    /// Compliance compensation of the leg servos (off when the file has no `[compliance]` table).
+    #[serde(default)]
+    pub compliance: ZmpCompliance,
 }
 
 impl ZmpParams {
@@ -107,7 +189,7 @@ impl ZmpParams {
 
     /// The parameter names as `zmp.toml` writes them (tables dotted: `preview.horizon`, `balance.knee`), with
     /// their SI units.
-    pub const NAMES: [(&'static str, &'static str); 23] = [
+    pub const NAMES: [(&'static str, &'static str); 31] = [
         ("step_period", "s"),
         ("dsp_ratio", ""),
         ("com_height", "m"),
@@ -119,6 +201,7 @@ impl ZmpParams {
         ("zmp_y", "m"),
         ("shift_time", "s"),
         ("start_delay", "s"),
+        ("zmp_lead", "s"),
         ("max_step_forward", "m"),
         ("max_step_backward", "m"),
         ("max_step_side", "m"),
@@ -131,6 +214,13 @@ impl ZmpParams {
         ("balance.ankle_pitch", "s"),
         ("balance.hip_roll", "s"),
         ("balance.ankle_roll", "s"),
+        ("compliance.gain", ""),
+        ("compliance.hip_yaw", "N m/rad"),
+        ("compliance.hip_roll", "N m/rad"),
+        ("compliance.hip_pitch", "N m/rad"),
+        ("compliance.knee", "N m/rad"),
+        ("compliance.ankle_pitch", "N m/rad"),
+        ("compliance.ankle_roll", "N m/rad"),
     ];
 
     fn field_mut(&mut self, name: &str) -> Result<&mut f64, MotionError> {
@@ -146,6 +236,7 @@ impl ZmpParams {
             "zmp_y" => &mut self.zmp_y,
             "shift_time" => &mut self.shift_time,
             "start_delay" => &mut self.start_delay,
+            "zmp_lead" => &mut self.zmp_lead,
             "max_step_forward" => &mut self.max_step_forward,
             "max_step_backward" => &mut self.max_step_backward,
             "max_step_side" => &mut self.max_step_side,
@@ -158,6 +249,13 @@ impl ZmpParams {
             "balance.ankle_pitch" => &mut self.balance.ankle_pitch,
             "balance.hip_roll" => &mut self.balance.hip_roll,
             "balance.ankle_roll" => &mut self.balance.ankle_roll,
+            "compliance.gain" => &mut self.compliance.gain,
+            "compliance.hip_yaw" => &mut self.compliance.hip_yaw,
+            "compliance.hip_roll" => &mut self.compliance.hip_roll,
+            "compliance.hip_pitch" => &mut self.compliance.hip_pitch,
+            "compliance.knee" => &mut self.compliance.knee,
+            "compliance.ankle_pitch" => &mut self.compliance.ankle_pitch,
+            "compliance.ankle_roll" => &mut self.compliance.ankle_roll,
             _ => {
                 return Err(MotionError::UnknownParam {
                     engine: "zmp",
@@ -194,7 +292,8 @@ impl ZmpParams {
         let positive = |v: f64| v.is_finite() && v > 0.0;
         let nonneg = |v: f64| v.is_finite() && v >= 0.0;
         let finite = |v: f64| v.is_finite();
-        let checks: [(&str, f64, &'static str, bool, &str); 23] = [
+        let cp = &self.compliance;
+        let checks: [(&str, f64, &'static str, bool, &str); 31] = [
             (
                 "step_period",
                 self.step_period,
@@ -273,6 +372,13 @@ impl ZmpParams {
                 "must be >= 0",
             ),
             (
+                "zmp_lead",
+                self.zmp_lead,
+                "s",
+                nonneg(self.zmp_lead),
+                "must be >= 0",
+            ),
+            (
                 "max_step_forward",
                 self.max_step_forward,
                 "m",
@@ -308,7 +414,7 @@ impl ZmpParams {
                 "must be finite",
             ),
             (
-                "horizon",
+                "preview.horizon",
                 self.preview.horizon,
                 "s",
                 self.preview.horizon.is_finite()
@@ -317,53 +423,102 @@ impl ZmpParams {
                 "must be in (0, 10]",
             ),
             (
-                "q_error",
+                "preview.q_error",
                 self.preview.q_error,
                 "",
                 positive(self.preview.q_error),
                 "must be > 0",
             ),
             (
-                "r_jerk",
+                "preview.r_jerk",
                 self.preview.r_jerk,
                 "",
                 positive(self.preview.r_jerk),
                 "must be > 0",
             ),
             (
-                "knee",
+                "balance.knee",
                 self.balance.knee,
                 "s",
                 finite(self.balance.knee),
                 "must be finite",
             ),
             (
-                "ankle_pitch",
+                "balance.ankle_pitch",
                 self.balance.ankle_pitch,
                 "s",
                 finite(self.balance.ankle_pitch),
                 "must be finite",
             ),
             (
-                "hip_roll",
+                "balance.hip_roll",
                 self.balance.hip_roll,
                 "s",
                 finite(self.balance.hip_roll),
                 "must be finite",
             ),
             (
-                "ankle_roll",
+                "balance.ankle_roll",
                 self.balance.ankle_roll,
                 "s",
                 finite(self.balance.ankle_roll),
                 "must be finite",
+            ),
+            (
+                "compliance.gain",
+                cp.gain,
+                "",
+                cp.gain.is_finite() && (0.0..=2.0).contains(&cp.gain),
+                "must be in [0, 2]",
+            ),
+            (
+                "compliance.hip_yaw",
+                cp.hip_yaw,
+                "N m/rad",
+                positive(cp.hip_yaw),
+                "must be > 0",
+            ),
+            (
+                "compliance.hip_roll",
+                cp.hip_roll,
+                "N m/rad",
+                positive(cp.hip_roll),
+                "must be > 0",
+            ),
+            (
+                "compliance.hip_pitch",
+                cp.hip_pitch,
+                "N m/rad",
+                positive(cp.hip_pitch),
+                "must be > 0",
+            ),
+            (
+                "compliance.knee",
+                cp.knee,
+                "N m/rad",
+                positive(cp.knee),
+                "must be > 0",
+            ),
+            (
+                "compliance.ankle_pitch",
+                cp.ankle_pitch,
+                "N m/rad",
+                positive(cp.ankle_pitch),
+                "must be > 0",
+            ),
+            (
+                "compliance.ankle_roll",
+                cp.ankle_roll,
+                "N m/rad",
+                positive(cp.ankle_roll),
+                "must be > 0",
             ),
         ];
         for (key, value, unit, ok, what) in checks {
             if !ok {
                 return Err(MotionError::InvalidParam {
                     source_name: source_name.to_string(),
-                    line: text.and_then(|t| toml_key_line(t, key)),
+                    line: text.and_then(|t| toml_dotted_key_line(t, key)),
                     key: key.to_string(),
                     value,
                     unit,
@@ -397,6 +552,34 @@ mod tests {
         assert!(p.set_by_name("dsp_ratio", 1.0).is_err() && p == base);
         let e = p.set_by_name("horizon", 1.0).unwrap_err();
         assert!(e.to_string().contains("preview.horizon"), "{e}");
+    }
+
+    #[test]
+    fn a_file_without_compliance_runs_without_it_and_table_keys_name_their_own_line() {
+        let start = BUILTIN_ZMP_TOML.find("[compliance]").unwrap();
+        let old = &BUILTIN_ZMP_TOML[..start];
+        let p = ZmpParams::from_toml_str(old, "old.toml").unwrap();
+        assert_eq!(p.compliance, ZmpCompliance::default());
+        assert_eq!(p.compliance.gain, 0.0);
+        assert!(ZmpParams::builtin().compliance.gain > 0.0);
+        // `knee` is a key of [balance] and of [compliance]: the error points into the right table
+        let t = BUILTIN_ZMP_TOML.replace("knee = 42.8", "knee = -1.0");
+        assert_ne!(t, BUILTIN_ZMP_TOML);
+        let e = ZmpParams::from_toml_str(&t, "z.toml").unwrap_err();
+        let MotionError::InvalidParam { key, line, .. } = &e else {
+            panic!("{e}")
+        };
+        assert_eq!(key, "compliance.knee");
+        let want = t
+            .lines()
+            .position(|l| l.starts_with("knee = -1.0"))
+            .unwrap()
+            + 1;
+        assert_eq!(*line, Some(want), "{e}");
+        assert!(
+            want > toml_key_line(&t, "knee").unwrap(),
+            "the balance knee comes first"
+        );
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //! whole-body centre of mass (from the URDF masses) kept on the cart's by placing the chest, through the leg IK.
 //!
 //! Footsteps: each step places the swing foot beside a "body" pose advanced from the stance foot's by the
-//! command times the step period (`vx T`); sideways and turning motion is taken by the leading foot only
+//! command times the step period (`vx T`), a combination beyond the ellipsoid of the largest steps forward (or
+//! back), sideways and turning scaled down as a whole; sideways and turning motion is taken by the leading foot only
 //! (the left one for a leftward or counter-clockwise command: it opens by `2 vy T` or turns by `2 yaw_rate T`,
 //! and the other foot closes to the nominal separation), so the feet never cross. Per-step limits clamp it.
 //! The step under way is fixed when its swing starts; the later ones are planned again every tick from the
@@ -122,6 +123,8 @@ pub struct ZmpWalk {
     ds: u32,
     shift: u32,
     delay: u32,
+    /// The last ticks of the double support with the ZMP reference already on the next stance foot.
+    lead: u32,
     ready: [f64; NUM_JOINTS],
     ready_core: Core,
 }
@@ -213,6 +216,7 @@ impl ZmpWalk {
         };
         let shift = ticks(params.shift_time);
         let delay = (params.start_delay / dt).round() as u32;
+        let lead = ((params.zmp_lead / dt).round() as u32).min(ds.saturating_sub(1));
         let n = ticks(params.preview.horizon) as usize;
         if n / (ss + ds) as usize + 4 > MAX_FUTURE {
             return Err(MotionError::InvalidParam {
@@ -249,6 +253,7 @@ impl ZmpWalk {
             ds,
             shift,
             delay,
+            lead,
             ready: [0.0; NUM_JOINTS],
             ready_core: Core {
                 blend: None,
@@ -426,15 +431,34 @@ impl ZmpWalk {
         let side = other(f.side);
         let t = self.step_time();
         let p = &self.params;
-        let dx = (cmd.vx * t).clamp(-p.max_step_backward, p.max_step_forward);
+        // The step the command asks for, as fractions of the largest steps; a combination beyond the
+        // ellipsoid of the three (a full step forward while turning fully and stepping fully sideways) is
+        // scaled down as a whole, keeping its direction.
+        let (mut sx, mut sy, mut st) = (cmd.vx * t, 2.0 * cmd.vy * t, 2.0 * cmd.yaw_rate * t);
+        let frac = |v: f64, max: f64| if max > 0.0 { v / max } else { 0.0 };
+        let max_x = if sx >= 0.0 {
+            p.max_step_forward
+        } else {
+            p.max_step_backward
+        };
+        let n = (frac(sx, max_x).powi(2)
+            + frac(sy, p.max_step_side).powi(2)
+            + frac(st, p.max_step_turn).powi(2))
+        .sqrt();
+        if n > 1.0 {
+            sx /= n;
+            sy /= n;
+            st /= n;
+        }
+        let dx = sx.clamp(-p.max_step_backward, p.max_step_forward);
         let leads = |v: f64| (v > 0.0 && side == Side::Left) || (v < 0.0 && side == Side::Right);
         let dy = if leads(cmd.vy) {
-            (2.0 * cmd.vy * t).clamp(-p.max_step_side, p.max_step_side)
+            sy.clamp(-p.max_step_side, p.max_step_side)
         } else {
             0.0
         };
         let dyaw = if leads(cmd.yaw_rate) {
-            (2.0 * cmd.yaw_rate * t).clamp(-p.max_step_turn, p.max_step_turn)
+            st.clamp(-p.max_step_turn, p.max_step_turn)
         } else {
             0.0
         };
@@ -487,7 +511,14 @@ impl ZmpWalk {
             } else {
                 self.zmp_of(&next)
             };
-            w.push(Segment::line(self.ds, skip.saturating_sub(self.ss), zs, to));
+            let moving = self.ds - self.lead;
+            w.push(Segment::line(moving, skip.saturating_sub(self.ss), zs, to));
+            w.push(Segment::line(
+                self.lead,
+                skip.saturating_sub(self.ss + moving),
+                to,
+                to,
+            ));
             skip = 0;
             if fin {
                 w.push(Segment::hold(to));
@@ -747,6 +778,24 @@ impl ZmpWalk {
             c.com_in_chest = self.body.com_in_chest(&q, &mut state.frames)?;
         }
         let mut offsets = [0.0; NUM_JOINTS];
+        if self.params.compliance.gain > 0.0 {
+            let ss_side = match support {
+                Support::Right => Some(Side::Right),
+                Support::Left => Some(Side::Left),
+                Support::Double => None,
+            };
+            let acc = (c.cart[0].x[2], c.cart[1].x[2]);
+            self.add_compliance(
+                &q,
+                &state.frames,
+                &odom_from_chest,
+                &odom_from_sole,
+                ss_side,
+                (zmp.x, zmp.y),
+                acc,
+                &mut offsets,
+            )?;
+        }
         if let Some((fb, rl)) = rates {
             add_balance(&self.body, &self.signs, &self.gains, fb, rl, &mut offsets);
         }
@@ -776,6 +825,73 @@ impl ZmpWalk {
         };
         c.q_ik = q;
         state.core = c;
+        Ok(())
+    }
+
+    /// Adds the compliance compensation to the leg offsets: the planned ground force (the weight and the
+    /// cart's acceleration, `M (g + a)`) on the stance sole at the planned ZMP in single support, split between
+    /// the soles by where the ZMP lies between their targets otherwise; the legs' own weight.
+    #[allow(clippy::too_many_arguments)]
+    fn add_compliance(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        frames: &[IsometryMatrix3<f64>],
+        odom_from_chest: &IsometryMatrix3<f64>,
+        odom_from_sole: &[IsometryMatrix3<f64>; 2],
+        single: Option<Side>,
+        zmp: (f64, f64),
+        acc: (f64, f64),
+        offsets: &mut [f64; NUM_JOINTS],
+    ) -> Result<(), MotionError> {
+        const G: f64 = 9.80665;
+        let chest_from_odom = odom_from_chest.inverse();
+        let force = Vector3::new(acc.0, acc.1, G) * self.body.total_mass();
+        let target = |s: usize| -> Vector3<f64> {
+            let inward = if s == Side::Left as usize { -1.0 } else { 1.0 };
+            (odom_from_sole[s] * Point3::new(self.params.zmp_x, inward * self.params.zmp_y, 0.0))
+                .coords
+        };
+        let share_left = match single {
+            Some(side) => {
+                if side == Side::Left {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            None => {
+                let (r, l) = (target(0), target(1));
+                let d = Vector3::new(l.x - r.x, l.y - r.y, 0.0);
+                let n2 = d.norm_squared();
+                if n2 > 1e-12 {
+                    (Vector3::new(zmp.0 - r.x, zmp.1 - r.y, 0.0).dot(&d) / n2).clamp(0.0, 1.0)
+                } else {
+                    0.5
+                }
+            }
+        };
+        let mut grf = [(Vector3::zeros(), Vector3::zeros()); 2];
+        for (s, share) in [(0, 1.0 - share_left), (1, share_left)] {
+            let at = if single.is_some() {
+                Vector3::new(zmp.0, zmp.1, 0.0)
+            } else {
+                target(s)
+            };
+            grf[s] = (
+                chest_from_odom.rotation * (force * share),
+                (chest_from_odom * Point3::from(at)).coords,
+            );
+        }
+        let down = chest_from_odom.rotation * Vector3::new(0.0, 0.0, -1.0);
+        let tau = self.body.leg_load_torques(q, frames, &down, &grf)?;
+        let k = self.params.compliance.stiffness();
+        let gain = self.params.compliance.gain;
+        for side in [Side::Right, Side::Left] {
+            let s = side as usize;
+            for (m, &j) in self.body.leg_joints(side).iter().enumerate() {
+                offsets[j] += gain * tau[s][m] / k[m];
+            }
+        }
         Ok(())
     }
 
@@ -812,5 +928,59 @@ impl ZmpWalk {
         out.command = WalkCommand::default();
         out.steps = c.steps;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every step the planner makes from a command lies in the ellipsoid of the largest steps, and a command
+    /// inside it is taken as it is.
+    #[test]
+    fn combined_steps_stay_inside_the_ellipsoid_of_the_largest_steps() {
+        let w = ZmpWalk::new(
+            Arc::new(BodyModel::builtin().unwrap()),
+            ZmpParams::builtin(),
+            WalkSettings::builtin(),
+        )
+        .unwrap();
+        let p = w.params().clone();
+        let t = w.step_time();
+        let body = Planar::new(0.3, -0.2, 0.4);
+        let mut beyond = 0;
+        for (vx, vy, wz) in [
+            (0.4, 0.15, 0.6),
+            (-0.2, -0.15, -0.6),
+            (0.3, 0.0, 0.5),
+            (0.0, 0.2, 0.0),
+            (0.05, 0.02, 0.1),
+        ] {
+            let cmd = WalkCommand::walk(vx, vy, wz);
+            for side in [Side::Right, Side::Left] {
+                let f = w.footprint(side, body);
+                let n = w.next_footprint(&f, &cmd);
+                // the step in the frame of the body pose it was placed from
+                let d = f.body.relative(&n.body);
+                let max_x = if d.x >= 0.0 {
+                    p.max_step_forward
+                } else {
+                    p.max_step_backward
+                };
+                let e = (d.x / max_x).powi(2)
+                    + (d.y / p.max_step_side).powi(2)
+                    + (d.yaw / p.max_step_turn).powi(2);
+                assert!(e <= 1.0 + 1e-9, "{cmd:?} from {side:?}: step {d:?}, {e}");
+                let asked = (vx * t / max_x).powi(2)
+                    + (2.0 * vy * t / p.max_step_side).powi(2)
+                    + (2.0 * wz * t / p.max_step_turn).powi(2);
+                if asked > 1.0 {
+                    beyond += 1;
+                } else {
+                    assert!((d.x - vx * t).abs() < 1e-12, "{cmd:?}: {d:?}");
+                }
+            }
+        }
+        assert!(beyond >= 4, "no command beyond the ellipsoid: a weak test");
     }
 }

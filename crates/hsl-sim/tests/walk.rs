@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use hsl_motion::{Gait, WalkCommand};
+use hsl_motion::{Gait, WalkCommand, ZmpParams};
 use hsl_sim::walk::{CommandSchedule, WalkDriver, WalkOptions, WalkSummary};
 use hsl_sim::{Model, SceneOptions, Sim, SimOptions};
 
@@ -148,9 +148,9 @@ fn zmp_walks_straight_at_0_3_m_s_and_its_cop_metric_counts_single_support() {
         s.single_support_seconds,
         s.footsteps
     );
-    // Measured 65-76 % over seeds 0-2 (the issue asks >= 95 %, not met): for the first ~80 ms of each single
-    // support the robot still stands on the foot the plan lifts. A metric that never counted (0) or counted
-    // everything inside would fail here.
+    // Measured 80 % on seed 1 (the issue asks >= 95 %, not met): for the first ~50 ms of each single support
+    // the robot still stands on the foot the plan lifts. A metric that never counted (0) or counted everything
+    // inside would fail here.
     let cop = s.cop_in_stance_sole.unwrap();
     assert!((0.5..1.0).contains(&cop), "{s}");
 }
@@ -346,4 +346,115 @@ fn a_seed_gives_one_recording_byte_for_byte() {
     assert!(a.len() > 100_000, "{} bytes", a.len());
     assert!(a == b, "same seed, different bytes");
     assert!(a != c, "another seed, the same bytes");
+}
+
+/// Mean |encoder - planned angle| of the stance leg's hip roll, knee and ankle roll over the single supports
+/// of a ZMP walk at 0.3 m/s (seed 1, 5 s), the plan being the inverse kinematics (`goals - joint_offsets`).
+fn zmp_stance_tracking(compliance_gain: f64) -> ([f64; 3], WalkSummary) {
+    use hsl_motion::{BodyModel, Support, WalkSettings, Walker, ZmpParams, ZmpWalk};
+    use std::sync::Arc;
+    let mut params = ZmpParams::builtin();
+    params.compliance.gain = compliance_gain;
+    let walker = Walker::Zmp(Box::new(
+        ZmpWalk::new(
+            Arc::new(BodyModel::builtin().unwrap()),
+            params,
+            WalkSettings::builtin(),
+        )
+        .unwrap(),
+    ));
+    let mut sim = Sim::builtin(1).unwrap();
+    let schedule = CommandSchedule::constant(WalkCommand::walk(0.3, 0.0, 0.0));
+    let mut w =
+        WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
+    let idx = |name: &str| sim.model().joint_index(name).unwrap();
+    // chain order hip roll, knee, ankle roll; engine index = ID - 1
+    let joints = [
+        ["r_hip_roll", "r_knee", "r_ankle_roll"].map(idx),
+        ["l_hip_roll", "l_knee", "l_ankle_roll"].map(idx),
+    ];
+    let ids = [[8, 12, 16], [9, 13, 17]];
+    let body = BodyModel::builtin().unwrap();
+    assert_eq!(
+        [
+            ids[0].map(|i| body.joint_name(i)),
+            ids[1].map(|i| body.joint_name(i))
+        ],
+        [
+            ["r_hip_roll", "r_knee", "r_ankle_roll"],
+            ["l_hip_roll", "l_knee", "l_ankle_roll"]
+        ]
+    );
+    let (mut sum, mut n) = ([0.0; 3], 0usize);
+    let total = w.total_steps(&sim, 5.0);
+    for _ in 0..total {
+        w.step(&mut sim).unwrap();
+        let out = w.output().clone();
+        let s = match out.support {
+            Support::Right => 0,
+            Support::Left => 1,
+            Support::Double => continue,
+        };
+        let q = sim.joint_positions();
+        for k in 0..3 {
+            let plan = out.goals[ids[s][k]] - out.joint_offsets[ids[s][k]];
+            sum[k] += (q[joints[s][k]] - plan).abs();
+        }
+        n += 1;
+    }
+    (sum.map(|v| v / n as f64), w.summary(&sim))
+}
+
+#[test]
+fn compliance_compensation_puts_the_stance_leg_where_the_zmp_plan_has_it() {
+    let (off, s_off) = zmp_stance_tracking(0.0);
+    let (on, s_on) = zmp_stance_tracking(ZmpParams::builtin().compliance.gain);
+    println!("off {off:?}\n{s_off}\non {on:?}\n{s_on}");
+    // Measured (rad, hip roll / knee / ankle roll): off 0.052 / 0.075 / 0.036, on (gain 0.6) 0.031 / 0.032 /
+    // 0.025: the servos sag under the body's weight by tau / stiffness, and 60 % of it is put back. A sign
+    // error would double the sag; a compensation that did nothing would leave it.
+    assert!(
+        on[0] < 0.75 * off[0],
+        "hip roll {} rad against {}",
+        on[0],
+        off[0]
+    );
+    assert!(
+        on[1] < 0.6 * off[1],
+        "knee {} rad against {}",
+        on[1],
+        off[1]
+    );
+    assert!(
+        on[2] < 0.85 * off[2],
+        "ankle roll {} rad against {}",
+        on[2],
+        off[2]
+    );
+    // With the leg where the plan has it, the weight is on the stance foot sooner: COP in the stance sole
+    // 65.5 % of the single support off, 80.2 % on.
+    let (c_off, c_on) = (
+        s_off.cop_in_stance_sole.unwrap(),
+        s_on.cop_in_stance_sole.unwrap(),
+    );
+    assert!(
+        c_on > c_off + 0.07,
+        "COP in the sole {c_on} on, {c_off} off"
+    );
+    assert_eq!(s_on.fell_at, None, "{s_on}");
+}
+
+#[test]
+fn zmp_walks_1_m_backwards_without_falling() {
+    let options = WalkOptions {
+        gait: Gait::Zmp,
+        ..WalkOptions::default()
+    };
+    let s = walk(0, &options, WalkCommand::walk(-0.2, 0.0, 0.0), 14.0);
+    println!("{s}");
+    assert_eq!(s.fell_at, None, "{s}");
+    // Plan 1.58 m back (max_step_backward 0.05 m; at 0.08 it fell after 4.5 s). Measured 1.25 m on seed 0,
+    // 0.84-1.07 m on seeds 1-3: the swing foot lands 64-78 ms early walking backwards.
+    assert!((-1.7..=-0.8).contains(&s.displacement[0]), "{s}");
+    assert!(s.heading_error.abs() < 6f64.to_radians(), "{s}");
 }
