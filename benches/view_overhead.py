@@ -1,20 +1,29 @@
 """What the live viewer costs a stepping simulation: steps/s of `sim.step(1)` in a Python loop without a
-viewer, and with `hsl.view.Viewer(sim)` drawing at 30 Hz to a connected headless Chromium, side by side.
+viewer, and with `hsl.view.Viewer(sim)` drawing to a connected headless Chromium, side by side, and the
+frames per second the viewer drew.
 
-    python benches/view_overhead.py [--steps 3000] [--repeats 5] [--rate 30]
+    python benches/view_overhead.py [--steps 20000] [--repeats 5] [--rate 30] [--budget 0.05|none]
+                                    [--motion arm|walk]
 
-Prints the median of the repeats for each case and the ratio (1.0 = no slowdown) of wall-clock rates, and the
-CPU time of this process per step (the viewer's own cost: the update calls and viser's server thread; the
-browser, a separate process rendering WebGL in software here, excluded). Needs the [view] extra,
-the `playwright` package and Debian's chromium (as the browser tests do).
+`--motion arm` swings the right arm (a goal step every 500 steps: most links stand still); `--motion walk` walks
+the robot at 0.3 m/s with `hsl.motion.Walker` (after its 3 s settle, every link moves every frame), one
+`walker.step(sim, 1)` per loop turn. Each repeat runs the bare loop (the viewer paused, its page still open),
+then the viewed loop. Prints the medians over the repeats: steps/s without and with the viewer and their ratio
+(1.0 = no slowdown), the viewer's frames per second (frames drawn / wall time of the viewed loop) and its
+measured frame cost, and the CPU time of this process per step (the viewer's own cost: the update calls and
+viser's server thread; the browser, a separate process rendering WebGL in software here, excluded). The CPU
+model (`lscpu`) and the load average before and after are printed with the numbers: the machine is shared.
+Needs the [view] extra, the `playwright` package and Debian's chromium (as the browser tests do).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import socket
 import statistics
+import subprocess
 import time
 
 import hsl
@@ -27,55 +36,96 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def steps_per_second(sim: hsl.Sim, steps: int, viewer=None) -> tuple[float, float]:
-    """(steps per wall second, CPU seconds of this process per step: every thread, the viewer's server too)."""
+def cpu_name() -> str:
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown CPU (no lscpu)"
+    fields = dict(line.split(":", 1) for line in out.splitlines() if ":" in line)
+    name = fields.get("Model name", "unknown CPU").strip()
+    return f"{name}, {os.cpu_count()} logical CPUs"
+
+
+def make_stepper(sim: hsl.Sim, motion: str):
+    """A function of the loop counter that advances the sim one step."""
+    if motion == "arm":
+        def step(k: int) -> None:
+            sim.set_goal("r_shoulder_pitch", -1.0 if (k // 500) % 2 else 0.0)
+            sim.step(1)
+        return step
+    from hsl.motion import Walker
+
+    walker = Walker()
+    walker.command(0.3, 0.0, 0.0)
+    walker.start()
+    walker.step(sim, 3500)  # the settle and the first steps, not timed
+
+    def step(k: int) -> None:
+        walker.step(sim, 1)
+    return step
+
+
+def run(step, steps: int, viewer=None) -> tuple[float, float, float]:
+    """(steps per wall second, CPU seconds of this process per step: every thread, the viewer's server too,
+    frames per second drawn)."""
+    f0 = viewer.frames if viewer is not None else 0
     t0, c0 = time.perf_counter(), time.process_time()
     for k in range(steps):
-        sim.set_goal("r_shoulder_pitch", -1.0 if (k // 500) % 2 else 0.0)
-        sim.step(1)
+        step(k)
         if viewer is not None:
             viewer.update()
-    return steps / (time.perf_counter() - t0), (time.process_time() - c0) / steps
+    wall = time.perf_counter() - t0
+    frames = (viewer.frames - f0) if viewer is not None else 0
+    return steps / wall, (time.process_time() - c0) / steps, frames / wall
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--steps", type=int, default=3000)
+    ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--rate", type=float, default=30.0, help="viewer frames per second")
+    ap.add_argument("--budget", default="0.05", help="the viewer's CPU budget, or 'none' (always `rate`)")
+    ap.add_argument("--motion", choices=("arm", "walk"), default="arm")
     args = ap.parse_args()
+    budget = None if args.budget == "none" else float(args.budget)
     from playwright.sync_api import sync_playwright
 
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     flags = ["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
              "--disable-gpu", "--disable-background-networking", "--no-first-run"]
-    bare, viewed, bare_cpu, viewed_cpu = [], [], [], []
+    bare, viewed, bare_cpu, viewed_cpu, fps, cost = [], [], [], [], [], []
+    load0 = os.getloadavg()
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=chromium, args=flags, headless=True)
         sim = hsl.Sim(noise=False)
-        viewer = hsl.view.Viewer(sim, port=free_port(), rate=args.rate)
+        step = make_stepper(sim, args.motion)
+        viewer = hsl.view.Viewer(sim, port=free_port(), rate=args.rate, budget=budget)
         page = browser.new_page(viewport={"width": 1280, "height": 800})
         page.goto(viewer.url)
-        page.wait_for_selector("canvas", timeout=60_000)
+        page.wait_for_selector("text=Connected", timeout=180_000)
         time.sleep(5.0)  # the meshes arrive
         for _ in range(args.repeats):
             viewer.pause()  # the bare loop: same process, same sim, page open but not drawn
             time.sleep(0.2)
-            rate, cpu = steps_per_second(sim, args.steps)
+            rate, cpu, _ = run(step, args.steps)
             bare.append(rate)
             bare_cpu.append(cpu)
             viewer.resume()
-            f0 = viewer.frames
-            rate, cpu = steps_per_second(sim, args.steps, viewer)
+            rate, cpu, f = run(step, args.steps, viewer)
             viewed.append(rate)
             viewed_cpu.append(cpu)
-            frames = viewer.frames - f0
+            fps.append(f)
+            cost.append(viewer.frame_cost)
         viewer.close()
         browser.close()
+    load1 = os.getloadavg()
     b, v = statistics.median(bare), statistics.median(viewed)
+    print(f"{cpu_name()}; load average {load0[0]:.1f} before, {load1[0]:.1f} after; motion {args.motion}, "
+          f"rate {args.rate:g}, budget {budget}, {args.repeats} x {args.steps} steps")
     print(f"steps/s without viewer {b:8.0f}  (runs: {', '.join(f'{x:.0f}' for x in bare)})")
-    print(f"steps/s with viewer    {v:8.0f}  (runs: {', '.join(f'{x:.0f}' for x in viewed)}), "
-          f"{frames} frames drawn in the last run")
+    print(f"steps/s with viewer    {v:8.0f}  (runs: {', '.join(f'{x:.0f}' for x in viewed)})")
+    print(f"frames/s drawn {statistics.median(fps):.1f}  (runs: {', '.join(f'{x:.1f}' for x in fps)}); "
+          f"frame cost {1e3 * statistics.median(cost):.2f} ms (the viewer's running mean at the end of each run)")
     print(f"ratio {v / b:.3f}: the viewer slows the simulation by {100 * (1 - v / b):.1f} % (wall clock; the browser's"
           " software WebGL shares this machine's cores)")
     bc, vc = statistics.median(bare_cpu), statistics.median(viewed_cpu)
