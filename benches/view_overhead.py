@@ -6,12 +6,15 @@ frames per second the viewer drew.
                                     [--motion arm|walk]
 
 `--motion arm` swings the right arm (a goal step every 500 steps: most links stand still); `--motion walk` walks
-the robot at 0.3 m/s with `hsl.motion.Walker` (after its 3 s settle, every link moves every frame), one
-`walker.step(sim, 1)` per loop turn. Each repeat runs the bare loop (the viewer paused, its page still open),
+the robot on a circle (0.1 m/s, 0.3 rad/s: it stays within 0.4 m of the start however long the bench runs) with
+`hsl.motion.Walker` (after its 3 s settle, every link moves every frame), one `walker.step(sim, 1)` per loop
+turn. Each repeat runs the bare loop (the viewer paused, its page still open),
 then the viewed loop. Prints the medians over the repeats: steps/s without and with the viewer and their ratio
 (1.0 = no slowdown), the viewer's frames per second (frames drawn / wall time of the viewed loop) and its
-measured frame cost, and the CPU time of this process per step (the viewer's own cost: the update calls and
-viser's server thread; the browser, a separate process rendering WebGL in software here, excluded). The CPU
+measured frame cost, the CPU time per step of the main thread (the sim and the update calls) and of the other
+threads of this process (viser's server thread encoding and sending the messages), the difference of each
+per drawn frame, and the CPU seconds per second of the browser (a separate process rendering WebGL in
+software here, on the same cores: with no GPU its rendering competes with the simulation). The CPU
 model (`lscpu`) and the load average before and after are printed with the numbers: the machine is shared.
 Needs the [view] extra, the `playwright` package and Debian's chromium (as the browser tests do).
 """
@@ -56,7 +59,7 @@ def make_stepper(sim: hsl.Sim, motion: str):
     from hsl.motion import Walker
 
     walker = Walker()
-    walker.command(0.3, 0.0, 0.0)
+    walker.command(0.1, 0.0, 0.3)
     walker.start()
     walker.step(sim, 3500)  # the settle and the first steps, not timed
 
@@ -65,18 +68,38 @@ def make_stepper(sim: hsl.Sim, motion: str):
     return step
 
 
-def run(step, steps: int, viewer=None) -> tuple[float, float, float]:
-    """(steps per wall second, CPU seconds of this process per step: every thread, the viewer's server too,
-    frames per second drawn)."""
+def browser_cpu() -> float:
+    """CPU seconds used so far by every chromium process on this machine (/proc; 0 where unreadable)."""
+    tick, total = os.sysconf("SC_CLK_TCK"), 0.0
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                stat = f.read()
+        except OSError:
+            continue
+        name, rest = stat[stat.index("(") + 1:stat.rindex(")")], stat[stat.rindex(")") + 2:].split()
+        if "chrom" in name or "headless" in name:
+            total += (int(rest[11]) + int(rest[12])) / tick  # utime, stime
+    return total
+
+
+def run(step, steps: int, viewer=None) -> dict[str, float]:
+    """Steps per wall second, CPU seconds per step of the main thread (the sim and the viewer's update calls)
+    and of this process's other threads (viser's server thread, the viewer's idle thread), the browser's CPU
+    seconds per wall second, frames per second drawn."""
     f0 = viewer.frames if viewer is not None else 0
-    t0, c0 = time.perf_counter(), time.process_time()
+    t0, c0, m0, b0 = time.perf_counter(), time.process_time(), time.thread_time(), browser_cpu()
     for k in range(steps):
         step(k)
         if viewer is not None:
             viewer.update()
     wall = time.perf_counter() - t0
+    main, proc = time.thread_time() - m0, time.process_time() - c0
     frames = (viewer.frames - f0) if viewer is not None else 0
-    return steps / wall, (time.process_time() - c0) / steps, frames / wall
+    return {"rate": steps / wall, "main": main / steps, "other": (proc - main) / steps,
+            "browser": (browser_cpu() - b0) / wall, "fps": frames / wall}
 
 
 def main() -> None:
@@ -93,7 +116,9 @@ def main() -> None:
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     flags = ["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
              "--disable-gpu", "--disable-background-networking", "--no-first-run"]
-    bare, viewed, bare_cpu, viewed_cpu, fps, cost = [], [], [], [], [], []
+    bare: list[dict[str, float]] = []
+    viewed: list[dict[str, float]] = []
+    cost: list[float] = []
     load0 = os.getloadavg()
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=chromium, args=flags, headless=True)
@@ -107,30 +132,36 @@ def main() -> None:
         for _ in range(args.repeats):
             viewer.pause()  # the bare loop: same process, same sim, page open but not drawn
             time.sleep(0.2)
-            rate, cpu, _ = run(step, args.steps)
-            bare.append(rate)
-            bare_cpu.append(cpu)
+            bare.append(run(step, args.steps))
             viewer.resume()
-            rate, cpu, f = run(step, args.steps, viewer)
-            viewed.append(rate)
-            viewed_cpu.append(cpu)
-            fps.append(f)
+            viewed.append(run(step, args.steps, viewer))
             cost.append(viewer.frame_cost)
         viewer.close()
         browser.close()
     load1 = os.getloadavg()
-    b, v = statistics.median(bare), statistics.median(viewed)
+
+    def med(runs: list[dict[str, float]], key: str) -> float:
+        return statistics.median(r[key] for r in runs)
+
+    def runs(rs: list[dict[str, float]], key: str, fmt: str) -> str:
+        return ", ".join(format(r[key], fmt) for r in rs)
+
+    b, v = med(bare, "rate"), med(viewed, "rate")
+    fps = med(viewed, "fps")
     print(f"{cpu_name()}; load average {load0[0]:.1f} before, {load1[0]:.1f} after; motion {args.motion}, "
-          f"rate {args.rate:g}, budget {budget}, {args.repeats} x {args.steps} steps")
-    print(f"steps/s without viewer {b:8.0f}  (runs: {', '.join(f'{x:.0f}' for x in bare)})")
-    print(f"steps/s with viewer    {v:8.0f}  (runs: {', '.join(f'{x:.0f}' for x in viewed)})")
-    print(f"frames/s drawn {statistics.median(fps):.1f}  (runs: {', '.join(f'{x:.1f}' for x in fps)}); "
-          f"frame cost {1e3 * statistics.median(cost):.2f} ms (the viewer's running mean at the end of each run)")
+          f"rate {args.rate:g}, budget {budget}, {args.repeats} x {args.steps} steps (medians; the runs in brackets)")
+    print(f"steps/s without viewer {b:8.0f}  ({runs(bare, 'rate', '.0f')})")
+    print(f"steps/s with viewer    {v:8.0f}  ({runs(viewed, 'rate', '.0f')})")
     print(f"ratio {v / b:.3f}: the viewer slows the simulation by {100 * (1 - v / b):.1f} % (wall clock; the browser's"
           " software WebGL shares this machine's cores)")
-    bc, vc = statistics.median(bare_cpu), statistics.median(viewed_cpu)
-    print(f"CPU of this process per step: {1e6 * bc:.1f} us without, {1e6 * vc:.1f} us with the viewer: "
-          f"+{100 * (vc / bc - 1):.1f} % (the viewer's own cost, browser excluded)")
+    print(f"frames/s drawn {fps:.1f}  ({runs(viewed, 'fps', '.1f')}); frame cost {1e3 * statistics.median(cost):.2f} ms"
+          " (the viewer's running mean of a frame's CPU time, at the end of each run)")
+    for key, what in (("main", "main thread (sim + update calls)"), ("other", "other threads (viser's server)")):
+        bc, vc = med(bare, key), med(viewed, key)
+        print(f"CPU per step, {what}: {1e6 * bc:.1f} us without, {1e6 * vc:.1f} us with the viewer"
+              + (f": {1e3 * (vc - bc) * v / fps:+.2f} ms per frame" if fps > 0 else ""))
+    print(f"browser CPU (all chromium processes): {med(bare, 'browser'):.2f} s/s without, "
+          f"{med(viewed, 'browser'):.2f} s/s with the viewer drawing")
 
 
 if __name__ == "__main__":
