@@ -3,6 +3,7 @@ reading of recordings, complete and damaged."""
 
 from __future__ import annotations
 
+import math
 import shutil
 
 import numpy as np
@@ -247,8 +248,9 @@ def test_live_viewer_rejects_a_bad_rate_or_budget():
     import hsl.view
 
     sim = hsl.Sim()
-    for kwargs in ({"rate": 0.0}, {"rate": float("nan")}, {"budget": 0.0}, {"budget": 1.5}):
-        with pytest.raises(ValueError, match="rate|budget"):
+    for kwargs in ({"rate": 0.0}, {"rate": float("nan")}, {"rate": float("inf")}, {"budget": 0.0},
+                   {"budget": 1.5}, {"window": 0.0}, {"window": float("nan")}):
+        with pytest.raises(hsl.ArgumentError, match=next(iter(kwargs))):
             hsl.view.Viewer(sim, **kwargs)
 
 
@@ -289,3 +291,136 @@ def test_a_field_recording_holds_the_turf_lines_goals_and_ball_for_foxglove(tmp_
         spheres=[fx.SpherePrimitive(size=fx.Vector3(x=s.size.x, y=s.size.y, z=s.size.z),
                                     color=fx.Color(r=s.color.r, g=s.color.g, b=s.color.b, a=s.color.a))])]).encode()
     assert len(encoded) > 20
+
+
+def test_parent_from_child_composes_back_to_the_world_poses(rng):
+    """geometry.parent_from_child against 4x4 matrices: world_from_parent @ parent_from_child = world_from_child."""
+    n = 9
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    world = np.hstack([rng.uniform(-1, 1, size=(n, 3)), q])
+    parent = np.array([-1, 0, 1, 2, 0, 4, -1, 6, 3])
+
+    def matrix(p):
+        x, y, z, w = p[3:]
+        m = np.eye(4)
+        m[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+        m[:3, 3] = p[:3]
+        return m
+
+    out = geometry.parent_from_child(world, parent, np.empty_like(world))
+    for k in range(n):
+        base = matrix(world[parent[k]]) if parent[k] >= 0 else np.eye(4)
+        assert np.allclose(base @ matrix(out[k]), matrix(world[k]), atol=1e-12), k
+        assert np.linalg.norm(out[k, 3:]) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_body_tree_of_the_builtin_urdf():
+    sim = hsl.Sim()
+    parents = geometry.urdf_body_parents(hsl._hsl._builtin_urdf(), sim.body_names)
+    assert parents["chest"] == "world" and parents["r_lower_leg"] == "r_thigh" and parents["head"] == "neck"
+    assert sum(p == "world" for p in parents.values()) == 1 and set(parents) == set(sim.body_names)
+    with pytest.raises(ValueError, match="no link named tail"):
+        geometry.urdf_body_parents(hsl._hsl._builtin_urdf(), sim.body_names + ["tail"])
+    with pytest.raises(ValueError, match="not valid XML"):
+        geometry.urdf_body_parents("<robot", sim.body_names)
+
+
+def drawn_world_from_body(viewer):
+    """What the page draws: the handles' poses (viser's server-side copies of what it sent) composed down the
+    viewer's tree, as {body: 4x4 world_from_body}."""
+    out = {"world": np.eye(4)}
+
+    def pose(f):
+        if f not in out:
+            h = viewer.tree.nodes[f]
+            w, x, y, z = h.wxyz
+            m = np.eye(4)
+            m[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+            m[:3, 3] = h.position
+            out[f] = pose(viewer.parents[f]) @ m
+        return out[f]
+
+    return {b: pose(b) for b in viewer.bodies}
+
+
+def free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_live_view_draws_every_body_within_the_tolerances_and_sends_only_what_moves():
+    """The live view sends a pose only when it moved visibly (hsl.view.app.PoseBatch): each body's drawn pose
+    stays within the tolerances summed down its chain of the truth, a standing robot sends nothing, and a moving
+    arm sends about one orientation per moving joint, never the positions the joints carry."""
+    pytest.importorskip("viser")
+    from hsl.view import app
+
+    sim = hsl.Sim(noise=False)
+    viewer = hsl.view.Viewer(sim, port=free_port(), budget=None)
+    viewer.pause()  # only this test's update() calls draw
+    try:
+        assert viewer.notes == [] and viewer.parents["r_forearm"] == "r_upper_arm"
+
+        def chain(b):
+            while b != "world":
+                yield b
+                b = viewer.parents[b]
+
+        def check():
+            drawn = drawn_world_from_body(viewer)
+            for b in viewer.bodies:
+                true = sim.frame_pose(b)
+                bound = sum(app.POSITION_TOLERANCE + app.ANGLE_TOLERANCE
+                            * np.linalg.norm(true[:3, 3] - sim.frame_pose(a)[:3, 3]) for a in chain(b))
+                assert np.linalg.norm(drawn[b][:3, 3] - true[:3, 3]) <= bound + 1e-9, b
+                cos = (np.trace(drawn[b][:3, :3].T @ true[:3, :3]) - 1) / 2
+                angle = math.acos(min(1.0, cos))
+                assert angle <= app.ANGLE_TOLERANCE * len(list(chain(b))) + 1e-7, (b, angle)
+
+        sim.step(1500)  # settle standing
+        viewer.update(force=True)
+        check()
+        m0 = viewer.poses.messages
+        for _ in range(20):
+            sim.step(33)
+            viewer.update(force=True)
+        assert viewer.poses.messages == m0, "a robot standing still sends no pose"
+        sim.set_goal("r_shoulder_pitch", -1.2)
+        sim.set_goal("r_elbow", 0.8)
+        per_frame = []
+        for _ in range(30):
+            sim.step(33)
+            m = viewer.poses.messages
+            viewer.update(force=True)
+            per_frame.append(viewer.poses.messages - m)
+            check()
+        assert max(per_frame) >= 2, "the arm moved and was sent"
+        # two joints move (r_shoulder, r_forearm), the body sways a little on its feet: far fewer than the
+        # 42 messages (21 positions, 21 orientations) of posing every body in the world frame
+        assert np.median(per_frame) <= 8, per_frame
+    finally:
+        viewer.close()
+
+
+def test_rolling_plot_history_keeps_the_window_in_order_and_restarts_on_reset():
+    pytest.importorskip("viser")
+    from hsl.view.app import _Rolling
+
+    r = _Rolling(5, {"x": 2})
+    for k in range(8):
+        r.append(0.1 * k, x=[k, -k])
+    t, rows = r.window(10.0)
+    assert np.allclose(t, [0.3, 0.4, 0.5, 0.6, 0.7]) and np.array_equal(rows["x"][:, 0], [3, 4, 5, 6, 7])
+    t, rows = r.window(0.25)
+    assert np.allclose(t, [0.5, 0.6, 0.7])
+    r.append(0.0, x=[9, 9])  # time went back: a reset
+    t, rows = r.window(10.0)
+    assert np.allclose(t, [0.0]) and np.array_equal(rows["x"], [[9, 9]])

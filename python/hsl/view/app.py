@@ -21,6 +21,12 @@ CAMERA_POSITION = (1.3, 0.9, 0.75)
 CAMERA_LOOK_AT = (0.0, 0.0, 0.35)
 CAMERA_FOV = math.radians(50.0)  # vertical
 MAX_PLOT_POINTS = 2000
+# What a frame leaves unsent: a frame that moved less than this since its pose was last sent [m] ...
+POSITION_TOLERANCE = 1e-4
+# ... or turned less than this [rad] (0.03 deg: 0.18 mm at the 35 cm of a leg). The default camera shows about
+# 2 mm a pixel at the robot; along a chain of the hierarchy the errors add (a foot: at most 0.9 mm).
+ANGLE_TOLERANCE = 5e-4
+PLOT_PERIOD = 0.25  # [s] between updates of the live plots (the robot: every frame)
 PLOT_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
 
@@ -104,7 +110,7 @@ class SceneTree:
         return path
 
     def set(self, frame: str, pose: np.ndarray) -> None:
-        """``parent_from_frame`` as [x, y, z, qx, qy, qz, qw]."""
+        """``parent_from_frame`` as [x, y, z, qx, qy, qz, qw], sent as it is (see :class:`PoseBatch`)."""
         node = self.nodes.get(frame)
         if node is not None:
             node.position = tuple(map(float, pose[:3]))
@@ -115,6 +121,52 @@ class SceneTree:
         for entity_id, h in self.entity_nodes:
             if entity_id.startswith("robot/"):
                 h.visible = visible
+
+
+class PoseBatch:
+    """Frames of a :class:`SceneTree` posed together, each update sending only what moved visibly: viser 1.1 sends
+    one message per handle and per position or orientation (about 50 us of this process each, and more in its
+    server thread), so a robot that stands sends almost nothing, and a frame's position whose parent carries it
+    (a revolute joint: only the orientation changes) is sent once.
+
+    :meth:`set` takes (N, 7) ``parent_from_frame`` rows [x, y, z [m], qx, qy, qz, qw] in ``frames`` order and
+    sends a frame's position if it moved more than ``position_tolerance`` [m] from the one last sent, its
+    orientation if it turned more than ``angle_tolerance`` [rad] from the one last sent; so what is drawn is
+    never further than that from the truth, per frame of the tree. Frames the tree does not hold are left out."""
+
+    def __init__(self, tree: SceneTree, frames: list[str], position_tolerance: float = POSITION_TOLERANCE,
+                 angle_tolerance: float = ANGLE_TOLERANCE) -> None:
+        self.frames = list(frames)
+        self.handles = [tree.nodes.get(f) for f in self.frames]
+        self.sent = np.full((len(self.frames), 7), np.nan)
+        """The last pose sent of each frame (NaN: never)."""
+        self.messages = 0
+        """Position and orientation messages sent so far."""
+        self._tol2 = float(position_tolerance) ** 2
+        self._cos = math.cos(0.5 * float(angle_tolerance))  # |q1 . q2| = cos(angle / 2)
+
+    def set(self, poses: np.ndarray) -> int:
+        """Sends what moved (call it inside ``server.atomic()``); returns the number of messages."""
+        d = poses[:, :3] - self.sent[:, :3]
+        moved = ~(np.einsum("ij,ij->i", d, d) <= self._tol2)  # NaN (never sent): moved
+        turned = ~(np.abs(np.einsum("ij,ij->i", poses[:, 3:], self.sent[:, 3:])) >= self._cos)
+        todo = np.flatnonzero(moved | turned)
+        n = 0
+        for k in todo:
+            h = self.handles[k]
+            if h is None:
+                continue
+            if moved[k]:
+                h.position = poses[k, :3]
+                n += 1
+            if turned[k]:
+                x, y, z, w = poses[k, 3:]
+                h.wxyz = (w, x, y, z)
+                n += 1
+        self.sent[moved, :3] = poses[moved, :3]
+        self.sent[turned, 3:] = poses[turned, 3:]
+        self.messages += n
+        return n
 
 
 def _decimate(t: np.ndarray, *ys: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -151,6 +203,9 @@ class Replay:
         self.tree = SceneTree(self.server, rec.parents, rec.entities, rec.notes, where)
         for frame, pose in rec.static.items():
             self.tree.set(frame, pose)
+        # /tf as one (K, N, 7) array: a time is one row of poses, sent where they moved
+        self._tf_batch = PoseBatch(self.tree, list(rec.tf))
+        self._tf = np.stack([rec.tf[f] for f in self._tf_batch.frames], axis=1) if rec.tf else np.zeros((0, 0, 7))
         self.t0 = rec.start
         self._playing = False
         self._stop = threading.Event()
@@ -257,8 +312,7 @@ class Replay:
             return
         k = int(np.clip(np.searchsorted(rec.tf_t, self.t0 + t, side="right") - 1, 0, len(rec.tf_t) - 1))
         with self.server.atomic():
-            for frame, arr in rec.tf.items():
-                self.tree.set(frame, arr[k])
+            self._tf_batch.set(self._tf[k])
 
     def toggle(self) -> None:
         if self._playing:
@@ -307,6 +361,38 @@ class Replay:
         self.server.stop()
 
 
+class _Rolling:
+    """The live plots' last ``capacity`` samples in preallocated ring buffers (nothing allocated per frame):
+    ``t`` [s] and named rows of fixed widths."""
+
+    def __init__(self, capacity: int, widths: dict[str, int]) -> None:
+        self.capacity = capacity
+        self.t = np.empty(capacity)
+        self.rows = {name: np.empty((capacity, w)) for name, w in widths.items()}
+        self.count = 0  # samples held
+        self.head = 0  # where the next goes
+
+    def clear(self) -> None:
+        self.count = self.head = 0
+
+    def append(self, t: float, **rows: np.ndarray) -> None:
+        if self.count and t < self.t[(self.head - 1) % self.capacity]:
+            self.clear()  # the sim was reset: time went back
+        k = self.head
+        self.t[k] = t
+        for name, v in rows.items():
+            self.rows[name][k] = v
+        self.head = (k + 1) % self.capacity
+        self.count = min(self.count + 1, self.capacity)
+
+    def window(self, seconds: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Copies, oldest first, of the samples of the last ``seconds``."""
+        order = (self.head - self.count + np.arange(self.count)) % self.capacity
+        t = self.t[order]
+        keep = order[t >= t[-1] - seconds] if self.count else order
+        return self.t[keep], {name: r[keep] for name, r in self.rows.items()}
+
+
 class Viewer:
     """The live view of a running :class:`hsl.Sim`: the robot follows the simulation while a script steps it,
     with rolling plots (commanded vs encoder of one joint, FSR total per foot, IMU gyro).
@@ -314,42 +400,66 @@ class Viewer:
     A background thread draws the sim ``rate`` times a second while it is idle (between calls, in a notebook);
     while ``sim.step`` runs the sim is busy and that frame is skipped, so the simulation never waits for the
     viewer. A script that steps in a tight loop calls :meth:`update` after each step: it draws at most ``rate``
-    times a second (``sim.body_poses()`` and a few sensor arrays) and returns at once otherwise.
+    times a second and returns at once otherwise.
+
+    A frame reads ``sim.body_poses()`` once, turns it into each body's pose in its parent body's frame (the
+    URDF's tree, so a joint's motion is one orientation message) and sends only what moved visibly
+    (:class:`PoseBatch`: ``POSITION_TOLERANCE``, ``ANGLE_TOLERANCE``); the plots are redrawn every
+    ``PLOT_PERIOD`` (0.25 s) in the same message window.
 
     ``budget`` caps the share of the caller's time that drawing takes (default 0.05: 5 %): the viewer measures
-    what a frame costs (a running mean of its duration) and draws no more often than ``cost / budget`` apart, so
-    on a slow machine it lowers its frame rate rather than the simulation's speed (``budget=None``: always
-    ``rate``). ``benches/view_overhead.py`` measures what it costs the simulation. Use it as a context manager or
-    call :meth:`close`.
+    what a frame costs (:attr:`frame_cost`, a running mean of its CPU time: the drawing thread's, and that of
+    viser's server thread, which encodes and sends the frame's messages while the script steps; CPU time, not
+    wall time, which on a shared machine holds whatever the OS gave other processes meanwhile) and draws no
+    more often than ``cost / budget`` apart, so on a slow machine it lowers its frame rate rather than the
+    simulation's speed (``budget=None``: always ``rate``). ``benches/view_overhead.py`` measures what it costs
+    the simulation. Use it as a context manager or call :meth:`close`.
     """
 
     def __init__(self, sim: Any, port: int = 8080, host: str = "127.0.0.1", rate: float = 30.0,
                  plots: bool = True, window: float = 10.0, budget: Optional[float] = 0.05) -> None:
-        if not rate > 0:
-            raise ArgumentError(f"rate {rate}: frames per second must be positive")
+        if not rate > 0 or not math.isfinite(rate):
+            raise ArgumentError(f"rate {rate}: frames per second must be positive and finite")
         if budget is not None and not 0 < budget <= 1:
             raise ArgumentError(f"budget {budget}: a share of the time in (0, 1]")
+        if not window > 0 or not math.isfinite(window):
+            raise ArgumentError(f"window {window}: the plots' time span [s] must be positive and finite")
         self.sim = sim
         self.rate = float(rate)
         self.budget = budget
         self.frame_cost = 0.0
-        """Running mean of a drawn frame's duration [s]."""
+        """Running mean of a drawn frame's CPU time [s]: the thread that drew it, and viser's server threads."""
         self.window = float(window)
         self.notes: list[str] = []
+        before = set(threading.enumerate())
         self.server = _server(port, host)
+        self._server_clocks = _cpu_clocks([t for t in threading.enumerate() if t not in before])
         self.bodies = list(sim.body_names)
         entities = sim.scene()
         self.has_ball = bool(getattr(sim, "has_ball", False))
-        parents = {b: "world" for b in self.bodies}
+        parents = _body_parents(sim, self.bodies, self.notes)
+        frames = list(self.bodies)
         if self.has_ball:  # the ball entity is locked to the "ball" frame, moved like a body
             parents["ball"] = "world"
+            frames.append("ball")
+        self.parents = parents
+        """Each drawn frame's parent frame (``"world"`` or a body)."""
         self.tree = SceneTree(self.server, parents, entities, self.notes, "hsl.Sim")
+        for n in self.notes:
+            print(f"hsl.view: {n}")
+        self.poses = PoseBatch(self.tree, frames)
+        index = {f: k for k, f in enumerate(frames)}
+        self._parent_row = np.array([index.get(parents[f], -1) for f in frames])
+        self._world = np.zeros((len(frames), 7))
+        self._local = np.zeros((len(frames), 7))
         self.frames = 0
         self.skipped = 0
-        self._hist: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
         self._plots: dict[str, Any] = {}
         self._names = list(sim.joint_names)
-        self._last_plot = 0.0
+        self._last_plot = -math.inf
+        self._hist = _Rolling(int(math.ceil(self.window * self.rate * 1.25)) + 2,
+                              {"goal": len(self._names), "encoder": len(self._names),
+                               "fsr": len(sim.foot_names), "gyro": 3})
         if plots:
             gui = self.server.gui
             with gui.add_folder("Live"):
@@ -363,6 +473,8 @@ class Viewer:
                                         "rad/s")
         self._plots_on = plots
         self._last_frame = 0.0
+        self._server_cpu = _cpu_time(self._server_clocks)
+        self._drawing = threading.Lock()  # the script's update() and the idle thread's never draw at once
         self._stop = threading.Event()
         self._paused = threading.Event()
         self.update(force=True)
@@ -383,52 +495,52 @@ class Viewer:
             interval = max(interval, self.frame_cost / self.budget)
         if not force and now - self._last_frame < interval:
             return False
-        self._last_frame = now
-        drawn = self._draw(force, now)
-        if drawn:
-            cost = time.monotonic() - now
-            self.frame_cost = cost if self.frames <= 1 else 0.8 * self.frame_cost + 0.2 * cost
+        if not self._drawing.acquire(blocking=False):
+            return False
+        try:
+            self._last_frame = now
+            c0 = time.thread_time()
+            drawn = self._draw(force, now)
+            if drawn:
+                # this frame in this thread, and what viser's threads spent since the last one (sending it)
+                server = _cpu_time(self._server_clocks)
+                cost = time.thread_time() - c0 + server - self._server_cpu
+                self._server_cpu = server
+                self.frame_cost = cost if self.frames <= 1 else 0.8 * self.frame_cost + 0.2 * cost
+        finally:
+            self._drawing.release()
         return drawn
 
     def _draw(self, force: bool, now: float) -> bool:
+        sim, n = self.sim, len(self.bodies)
         try:
-            poses = self.sim.body_poses()
-            ball = (np.concatenate([self.sim.ball_position, self.sim.ball_quaternion])
-                    if self.has_ball else None)
-            t = self.sim.time
-            sample = None
+            self._world[:n] = sim.body_poses()
+            if self.has_ball:
+                self._world[n, :3] = sim.ball_position
+                self._world[n, 3:] = sim.ball_quaternion
+            t = sim.time
             if self._plots_on:
-                gyro = self.sim.imu_gyro if self.sim.has_imu else np.full(3, np.nan)  # NaN: nothing to plot
-                sample = (t, self.sim.goal, self.sim.encoder_q, self.sim.fsr.sum(axis=1), gyro)
+                self._hist.append(t, goal=sim.goal, encoder=sim.encoder_q, fsr=sim.fsr.sum(axis=1),
+                                  gyro=sim.imu_gyro if sim.has_imu else np.nan)  # NaN: nothing to plot
         except RuntimeError:  # "Already mutably borrowed": sim.step is running
             self.skipped += 1
             return False
-        with self.server.atomic():
-            for name, pose in zip(self.bodies, poses):
-                self.tree.set(name, pose)
-            if ball is not None:
-                self.tree.set("ball", ball)
-        self.frames += 1
-        if sample is not None:
-            self._hist.append(sample)
-            while self._hist and self._hist[0][0] < t - self.window:
-                self._hist.pop(0)
-            now = time.monotonic()
-            if force or now - self._last_plot > 0.25:
+        geometry.parent_from_child(self._world, self._parent_row, self._local)
+        with self.server.atomic():  # one message window: the robot and, every PLOT_PERIOD, the plots
+            self.poses.set(self._local)
+            if self._plots_on and (force or now - self._last_plot >= PLOT_PERIOD):
                 self._last_plot = now
                 self._draw_plots()
+        self.frames += 1
         return True
 
     def _draw_plots(self) -> None:
-        if len(self._hist) < 2:
+        t, rows = self._hist.window(self.window)
+        if len(t) < 2:
             return
-        t = np.array([h[0] for h in self._hist])
         j = self._names.index(self.joint.value)
-        goal = np.degrees([h[1][j] for h in self._hist])
-        enc = np.degrees([h[2][j] for h in self._hist])
-        fsr = np.array([h[3] for h in self._hist])
-        gyro = np.array([h[4] for h in self._hist])
-        self._plots["fig5"].data = (t, goal, enc)
+        fsr, gyro = rows["fsr"], rows["gyro"]
+        self._plots["fig5"].data = (t, np.degrees(rows["goal"][:, j]), np.degrees(rows["encoder"][:, j]))
         self._plots["fsr"].data = (t,) + tuple(fsr[:, k] for k in range(fsr.shape[1]))
         self._plots["gyro"].data = (t, gyro[:, 0], gyro[:, 1], gyro[:, 2])
         self.time_md.content = f"t = {t[-1]:.3f} s"
@@ -456,3 +568,42 @@ class Viewer:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _cpu_clocks(threads: list[threading.Thread]) -> list[int]:
+    """The CPU-time clocks of ``threads`` (none where the platform has no per-thread clock)."""
+    clocks = []
+    for t in threads:
+        try:
+            if t.ident is not None:
+                clocks.append(time.pthread_getcpuclockid(t.ident))
+        except (AttributeError, OSError):  # not on this platform
+            pass
+    return clocks
+
+
+def _cpu_time(clocks: list[int]) -> float:
+    total = 0.0
+    for c in clocks:
+        try:
+            total += time.clock_gettime(c)
+        except OSError:  # the thread has ended
+            pass
+    return total
+
+
+def _body_parents(sim: Any, bodies: list[str], notes: list[str]) -> dict[str, str]:
+    """Each body's parent body from the sim's URDF (the built-in robot's, or the file it was made from, which
+    its pickling state names), or ``"world"`` for all with a note when that cannot be read: the view is then
+    right but sends each moving body's position and orientation."""
+    from .. import render
+
+    try:
+        urdf_path = sim.__reduce__()[1][0]  # (urdf, config, ...) of hsl._hsl._sim_from_pickle; None: built in
+        urdf = render._urdf_text(urdf_path)
+        parents = geometry.urdf_body_parents(urdf, bodies)
+    except Exception as err:  # anything: the flat tree is always right
+        notes.append(f"hsl.Sim: the body tree could not be read from its URDF ({type(err).__name__}: {err}); "
+                     "every body is posed in the world frame")
+        return {b: "world" for b in bodies}
+    return parents

@@ -218,3 +218,57 @@ def _load_mesh(filename: str, scale: np.ndarray, base_dir: Path | None, label: s
     looked = ", ".join(str(c) for c in candidates)
     notes.append(f"{label}: mesh {filename!r} does not resolve (looked for {looked}); not drawn")
     return None
+
+
+def parent_from_child(world: np.ndarray, parent: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``parent_from_child`` poses of frames given as ``world_from_frame`` rows: ``world`` (N, 7) [x, y, z [m],
+    qx, qy, qz, qw], ``parent`` (N,) the row of each frame's parent (-1: the world). Written into ``out``
+    (N, 7), which is returned; ``out`` must not be ``world``. (Component arithmetic on (N,) columns: np.cross
+    costs more than all of it for 21 rows.)"""
+    out[:] = world
+    rows = np.flatnonzero(parent >= 0)
+    if not len(rows):
+        return out
+    p, c = world[parent[rows]].T, world[rows].T
+    ux, uy, uz, w = -p[3], -p[4], -p[5], p[6]  # conj(q_parent)
+    dx, dy, dz = c[0] - p[0], c[1] - p[1], c[2] - p[2]
+    # rotate d by conj(q_parent): d + w t + u x t, t = 2 u x d
+    tx, ty, tz = 2 * (uy * dz - uz * dy), 2 * (uz * dx - ux * dz), 2 * (ux * dy - uy * dx)
+    o = out[rows].T
+    o[0] = dx + w * tx + (uy * tz - uz * ty)
+    o[1] = dy + w * ty + (uz * tx - ux * tz)
+    o[2] = dz + w * tz + (ux * ty - uy * tx)
+    # conj(q_parent) * q_child
+    vx, vy, vz, s = c[3], c[4], c[5], c[6]
+    o[3] = w * vx + s * ux + (uy * vz - uz * vy)
+    o[4] = w * vy + s * uy + (uz * vx - ux * vz)
+    o[5] = w * vz + s * uz + (ux * vy - uy * vx)
+    o[6] = w * s - (ux * vx + uy * vy + uz * vz)
+    out[rows] = o.T
+    return out
+
+
+def urdf_body_parents(urdf: str, bodies: list[str]) -> dict[str, str]:
+    """Each body's parent body in a URDF's joint tree (``"world"`` for a root), over links that are not bodies
+    (merged by fixed joints). Raises ValueError for text that is not a URDF or holds a body as no link."""
+    try:
+        root = ET.fromstring(urdf)
+    except ET.ParseError as err:
+        raise ValueError(f"not valid XML ({err})") from None
+    links = {link.get("name") for link in root.findall("link")}
+    up: dict[str, str] = {}
+    for j in root.findall("joint"):
+        p, c = j.find("parent"), j.find("child")
+        if p is not None and c is not None:
+            up[str(c.get("link"))] = str(p.get("link"))
+    missing = [b for b in bodies if b not in links]
+    if missing:
+        raise ValueError(f"no link named {', '.join(missing)}")
+    body_set, out = set(bodies), {}
+    for b in bodies:
+        link, seen = up.get(b), {b}
+        while link is not None and link not in body_set and link not in seen:
+            seen.add(link)
+            link = up.get(link)
+        out[b] = link if link is not None and link in body_set else "world"
+    return out
