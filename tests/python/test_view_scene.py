@@ -3,6 +3,7 @@ reading of recordings, complete and damaged."""
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import shutil
 
@@ -208,6 +209,14 @@ def test_recording_without_description_or_scene_still_shows_the_frames(recording
         w.finish()
     rec = view.load(out)
     assert rec.entities == [] and len(rec.tf_t) == len(msgs)
+    if importlib.util.find_spec("viser") is not None:  # the page draws the TF frames as axes, as the note says
+        replay = view.Replay(rec, port=free_port())
+        try:
+            assert replay.tree.drawn == 0 and set(replay.tree.axes) == set(rec.parents)
+            assert all(replay.tree.nodes[f].show_axes for f in rec.parents)
+            replay.show(rec.duration)
+        finally:
+            replay.close()
     text = "\n".join(rec.notes)
     for missing in ("no /scene and no /robot_description", "no /robot_description", "no /imu", "/foot/left/fsr"):
         assert missing in text, missing
@@ -219,9 +228,36 @@ def test_urdf_fallback_names_the_mesh_that_does_not_resolve(tmp_path):
     for name in ("Chest.STL", "Head.STL"):
         shutil.copy(ASSETS / "meshes" / name, tmp_path / "meshes" / name)
     ents, notes = geometry.from_urdf(urdf, tmp_path, "robot_meshes.urdf")
-    assert {e["frame_id"] for e in ents} == {"chest", "head"}, "what resolves is drawn"
+    assert {e["frame_id"] for e in ents if e["primitives"]} == {"chest", "head"}, "what resolves is drawn"
+    assert len(ents) == N_BODIES, "the others are empty entities (the viewer draws their frames' axes)"
     assert len(notes) == 19 and all("does not resolve" in n for n in notes)
     assert any("Left_Foot.STL" in n and str(tmp_path / "meshes" / "Left_Foot.STL") in n for n in notes)
+    assert geometry.unresolved_meshes(urdf, tmp_path, "robot_meshes.urdf") == notes, "the same notes, unread"
+
+
+def test_live_view_of_a_sim_whose_meshes_do_not_resolve_names_them_and_draws_the_frames(tmp_path):
+    """hsl.Sim.from_urdf leaves a visual mesh it cannot read out (the simulation runs): the live view names each
+    missing file, where it looked, on the terminal and the page, draws what resolves, and the axes of the
+    bodies whose meshes are missing."""
+    pytest.importorskip("viser")
+    urdf = tmp_path / "robot_meshes.urdf"
+    shutil.copy(ASSETS / "robot_meshes.urdf", urdf)
+    (tmp_path / "meshes").mkdir()
+    shutil.copy(ASSETS / "meshes" / "Chest.STL", tmp_path / "meshes" / "Chest.STL")
+    sim = hsl.Sim.from_urdf(urdf, noise=False)
+    viewer = hsl.view.Viewer(sim, port=free_port())
+    try:
+        missing = [n for n in viewer.notes if "does not resolve" in n]
+        assert len(missing) == N_BODIES - 1, viewer.notes  # a visual mesh per body (Hip1.STL twice), the chest found
+        assert all(n.startswith(str(urdf)) for n in missing)
+        assert any(str(tmp_path / "meshes" / "Head.STL") in n and "link 'head'" in n for n in missing)
+        assert viewer.tree.drawn >= 2, "the chest mesh and the floor are drawn"
+        assert "chest" not in viewer.tree.axes and {"head", "r_foot", "l_forearm"} <= set(viewer.tree.axes)
+        assert viewer.tree.nodes["head"].show_axes and not viewer.tree.nodes["chest"].show_axes
+        sim.step(50)
+        assert viewer.update(force=True), "the bodies still move"
+    finally:
+        viewer.close()
 
 
 def test_sim_scene_and_body_poses_agree_with_frame_pose():

@@ -26,6 +26,7 @@ POSITION_TOLERANCE = 1e-4
 # ... or turned less than this [rad] (0.03 deg: 0.18 mm at the 35 cm of a leg). The default camera shows about
 # 2 mm a pixel at the robot; along a chain of the hierarchy the errors add (a foot: at most 0.9 mm).
 ANGLE_TOLERANCE = 5e-4
+AXES_LENGTH = 0.05  # [m] of the axes drawn for a frame whose geometry is missing
 PLOT_PERIOD = 0.25  # [s] between updates of the live plots (the robot: every frame)
 PLOT_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
@@ -64,6 +65,8 @@ class SceneTree:
             self._path(frame, notes, where)
         self.entity_nodes: list[Any] = []
         drawn = 0
+        drawn_in: set[str] = set()  # frames that carry something drawn
+        empty: set[str] = set()  # frames an entity is locked to that drew nothing (a mesh that did not load)
         for e in entities:
             frame = e["frame_id"]
             if frame not in self.paths:
@@ -92,7 +95,17 @@ class SceneTree:
                     continue
                 self.entity_nodes.append((e["id"], h))
                 drawn += 1
+                drawn_in.add(frame)
+            if frame not in drawn_in:
+                empty.add(frame)
         self.drawn = drawn
+        # What cannot be drawn is shown as its frame's axes (5 cm): every frame when nothing is drawn at all
+        # (a recording without geometry), else the frames whose geometry did not load.
+        self.axes = sorted((set(self.paths) - {"world"}) if not drawn else (empty - drawn_in - {"world"}))
+        for frame in self.axes:
+            node = self.nodes[frame]
+            node.axes_length, node.axes_radius = AXES_LENGTH, 0.06 * AXES_LENGTH
+            node.show_axes = True
 
     def _path(self, frame: str, notes: list[str], where: str, depth: int = 0) -> str:
         if frame in self.paths:
@@ -447,6 +460,9 @@ class Viewer:
         self.tree = SceneTree(self.server, parents, entities, self.notes, "hsl.Sim")
         for n in self.notes:
             print(f"hsl.view: {n}")
+        if self.notes:  # said on the page too, beside what is drawn
+            with self.server.gui.add_folder("Missing or damaged"):
+                self.server.gui.add_markdown("\n".join(f"- {n}" for n in self.notes))
         self.poses = PoseBatch(self.tree, frames)
         index = {f: k for k, f in enumerate(frames)}
         self._parent_row = np.array([index.get(parents[f], -1) for f in frames])
@@ -595,7 +611,8 @@ def _cpu_time(clocks: list[int]) -> float:
 def _body_parents(sim: Any, bodies: list[str], notes: list[str]) -> dict[str, str]:
     """Each body's parent body from the sim's URDF (the built-in robot's, or the file it was made from, which
     its pickling state names), or ``"world"`` for all with a note when that cannot be read: the view is then
-    right but sends each moving body's position and orientation."""
+    right but sends each moving body's position and orientation. Notes each visual mesh of that URDF that is
+    no file (the simulator leaves such a visual out and draws nothing for it)."""
     from .. import render
 
     try:
@@ -606,4 +623,7 @@ def _body_parents(sim: Any, bodies: list[str], notes: list[str]) -> dict[str, st
         notes.append(f"hsl.Sim: the body tree could not be read from its URDF ({type(err).__name__}: {err}); "
                      "every body is posed in the world frame")
         return {b: "world" for b in bodies}
+    if urdf_path is not None:
+        path = Path(urdf_path)
+        notes.extend(geometry.unresolved_meshes(urdf, path.parent, str(path)))
     return parents

@@ -139,7 +139,8 @@ def _quat_from_rpy(rpy: np.ndarray) -> np.ndarray:
 def from_urdf(urdf: str, base_dir: Path | None, where: str) -> tuple[list[Entity], list[str]]:
     """Entities of the visuals of a URDF text, one per link (frame = the link), with their material
     colours. Relative mesh paths resolve against ``base_dir``; ``package://`` against the folders of
-    ``ROS_PACKAGE_PATH``. A mesh that does not resolve or does not parse is a note, not an error."""
+    ``ROS_PACKAGE_PATH``. A mesh that does not resolve or does not parse is a note, not an error; a link whose
+    visuals all failed is an entity with no primitive (the viewer draws that frame's axes)."""
     notes: list[str] = []
     try:
         root = ET.fromstring(urdf)
@@ -189,25 +190,52 @@ def from_urdf(urdf: str, base_dir: Path | None, where: str) -> tuple[list[Entity
                     notes.append(f"{label}: geometry <{shape.tag}> is not drawn")
             except (ValueError, TypeError) as err:
                 notes.append(f"{label}: {err}")
-        if prims:
+        if prims or link.findall("visual"):  # a link whose visuals all failed: an empty entity (its axes are drawn)
             entities.append(dict(id=f"robot/{name}", frame_id=name, primitives=prims))
     return entities, notes
 
 
-def _load_mesh(filename: str, scale: np.ndarray, base_dir: Path | None, label: str,
-               notes: list[str]) -> tuple[np.ndarray, np.ndarray] | None:
+def _mesh_candidates(filename: str, base_dir: Path | None) -> list[Path]:
+    """Where a URDF mesh file name may be: relative to ``base_dir``, or under a ``ROS_PACKAGE_PATH`` folder
+    (none for a ``package://`` name without ROS_PACKAGE_PATH)."""
     rel = filename.removeprefix("file://")
     if rel.startswith("package://"):
         pkg, _, rest = rel[len("package://"):].partition("/")
-        roots = [Path(p) / pkg for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
-        candidates = [r / rest for r in roots]
-        if not candidates:
-            notes.append(f"{label}: mesh {filename!r} is a package:// path and ROS_PACKAGE_PATH is not set; "
-                         "not drawn")
-            return None
-    else:
-        p = Path(rel)
-        candidates = [p] if p.is_absolute() or base_dir is None else [base_dir / p]
+        return [Path(p) / pkg / rest for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    p = Path(rel)
+    return [p] if p.is_absolute() or base_dir is None else [base_dir / p]
+
+
+def _not_found(filename: str, candidates: list[Path], label: str) -> str:
+    if not candidates:
+        return f"{label}: mesh {filename!r} is a package:// path and ROS_PACKAGE_PATH is not set; not drawn"
+    looked = ", ".join(str(c) for c in candidates)
+    return f"{label}: mesh {filename!r} does not resolve (looked for {looked}); not drawn"
+
+
+def unresolved_meshes(urdf: str, base_dir: Path | None, where: str) -> list[str]:
+    """A note for each visual mesh of a URDF text that is no file (as :func:`from_urdf` would say it), without
+    reading the meshes."""
+    try:
+        root = ET.fromstring(urdf)
+    except ET.ParseError:
+        return []  # said by whoever parses it
+    notes = []
+    for link in root.findall("link"):
+        for k, vis in enumerate(link.findall("visual")):
+            mesh = vis.find("geometry/mesh")
+            if mesh is None:
+                continue
+            filename = mesh.get("filename", "")
+            candidates = _mesh_candidates(filename, base_dir)
+            if not any(c.is_file() for c in candidates):
+                notes.append(_not_found(filename, candidates, f"{where}: link {link.get('name', '')!r} visual {k}"))
+    return notes
+
+
+def _load_mesh(filename: str, scale: np.ndarray, base_dir: Path | None, label: str,
+               notes: list[str]) -> tuple[np.ndarray, np.ndarray] | None:
+    candidates = _mesh_candidates(filename, base_dir)
     for c in candidates:
         if c.is_file():
             try:
@@ -215,8 +243,7 @@ def _load_mesh(filename: str, scale: np.ndarray, base_dir: Path | None, label: s
             except MeshFormatError as err:
                 notes.append(f"{label}: mesh {c}: {err}; not drawn")
                 return None
-    looked = ", ".join(str(c) for c in candidates)
-    notes.append(f"{label}: mesh {filename!r} does not resolve (looked for {looked}); not drawn")
+    notes.append(_not_found(filename, candidates, label))
     return None
 
 
