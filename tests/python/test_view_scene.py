@@ -177,7 +177,7 @@ def test_truncated_recording_keeps_what_was_read_and_says_where(tmp_path):
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[: len(data) - 1_500_000])
     rec = view.load(cut)
-    assert any("truncated" in n and str(cut) in n for n in rec.notes), rec.notes
+    assert any("truncated" in n and str(cut) in n and ": )" not in n for n in rec.notes), rec.notes
     assert len(rec.entities) == N_BODIES + 1, "the scene (written first) survives"
     assert 100 < len(rec.tf_t) < 1501, len(rec.tf_t)
     assert rec.joint_states is not None and abs(len(rec.joint_states.t) - len(rec.tf_t)) <= 1
@@ -258,6 +258,19 @@ def test_live_view_of_a_sim_whose_meshes_do_not_resolve_names_them_and_draws_the
         assert viewer.update(force=True), "the bodies still move"
     finally:
         viewer.close()
+    # Its recording: /scene holds the chest's mesh only; the reader names each link's missing mesh file.
+    path = tmp_path / "missing.mcap"
+    with sim.record(path, every=10):
+        sim.step(100)
+    rec = view.load(path)
+    empty = [n for n in rec.notes if "has no geometry" in n]
+    assert len(empty) == N_BODIES - 1 and all(n.startswith(str(path)) for n in empty), rec.notes
+    assert any("'robot/head'" in n and "'meshes/Head.STL'" in n for n in empty), empty
+    replay = view.Replay(rec, port=free_port())
+    try:
+        assert "head" in replay.tree.axes and "chest" not in replay.tree.axes
+    finally:
+        replay.close()
 
 
 def test_sim_scene_and_body_poses_agree_with_frame_pose():

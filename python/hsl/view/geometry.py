@@ -213,6 +213,19 @@ def _not_found(filename: str, candidates: list[Path], label: str) -> str:
     return f"{label}: mesh {filename!r} does not resolve (looked for {looked}); not drawn"
 
 
+def urdf_visual_meshes(urdf: str) -> dict[str, list[str]]:
+    """link -> the file names of its visual meshes, in document order (empty for text that is no XML)."""
+    try:
+        root = ET.fromstring(urdf)
+    except ET.ParseError:
+        return {}
+    out: dict[str, list[str]] = {}
+    for link in root.findall("link"):
+        for mesh in link.findall("visual/geometry/mesh"):
+            out.setdefault(link.get("name", ""), []).append(mesh.get("filename", ""))
+    return out
+
+
 def unresolved_meshes(urdf: str, base_dir: Path | None, where: str) -> list[str]:
     """A note for each visual mesh of a URDF text that is no file (as :func:`from_urdf` would say it), without
     reading the meshes."""

@@ -166,7 +166,8 @@ def load(path: str | Path) -> Recording:
                 break
             except (McapError, EOFError, ValueError, KeyError, IndexError, struct.error) as err:
                 at = f"after t = {last_t:.3f} s" if last_t is not None else "before any message"
-                notes.append(f"{where}: the file is truncated or damaged {at} ({type(err).__name__}: {err}); "
+                detail = f"{type(err).__name__}: {err}" if str(err) else type(err).__name__
+                notes.append(f"{where}: the file is truncated or damaged {at} ({detail}); "
                              f"showing the {count} messages read before it")
                 break
             except Exception as err:  # a decoder error on one channel: skip that channel from here on
@@ -229,6 +230,13 @@ def load(path: str | Path) -> Recording:
         known = {e["id"] for e in ents}
         rec.entities = [e for e in rec.entities if e["id"] not in known] + ents
         notes.extend(n)
+    meshes = geometry.urdf_visual_meshes(rec.urdf) if rec.urdf and scene_msgs else {}
+    for e in rec.entities:
+        if scene_msgs and not e["primitives"]:
+            files = meshes.get(e["frame_id"], [])
+            why = (f" (/robot_description gives it mesh {', '.join(map(repr, files))}: the recording Sim could "
+                   "not read it, so it was not embedded)" if files else "")
+            notes.append(f"{where}: /scene entity {e['id']!r} has no geometry{why}; its frame is drawn as axes")
     if not scene_msgs:
         if rec.urdf is not None:
             notes.append(f"{where}: no /scene (foxglove_msgs/SceneUpdate): drawing the robot from "
