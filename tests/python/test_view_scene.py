@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import shutil
+import time
 
 import numpy as np
 import pytest
@@ -473,3 +474,29 @@ def test_rolling_plot_history_keeps_the_window_in_order_and_restarts_on_reset():
     r.append(0.0, x=[9, 9])  # time went back: a reset
     t, rows = r.window(10.0)
     assert np.allclose(t, [0.0]) and np.array_equal(rows["x"], [[9, 9]])
+
+
+def test_live_view_attempt_during_a_step_does_not_hold_back_the_next_update():
+    """Regression: the idle thread's update() that finds the sim stepping draws nothing and must not count as a
+    frame, or a script stepping in a loop is throttled by it (seen: 8 frames in 2 s at rate 30 on a loaded
+    machine, the idle thread's failed attempts resetting the frame clock)."""
+    import threading
+
+    pytest.importorskip("viser")
+    sim = hsl.Sim(noise=False)
+    viewer = hsl.view.Viewer(sim, port=free_port(), rate=1.0, budget=None)  # a frame a second at most
+    viewer.pause()
+    try:
+        viewer.update(force=True)
+        time.sleep(1.05)  # the next update may draw
+        skipped = viewer.skipped
+        attempt = threading.Thread(target=lambda: (time.sleep(0.05), viewer.update()))
+        attempt.start()
+        t0 = time.monotonic()
+        sim.step(5000)  # the GIL is released: the attempt runs during the step
+        attempt.join()
+        assert time.monotonic() - t0 > 0.05, "the step outlasted the attempt's delay"
+        assert viewer.skipped == skipped + 1, "the attempt found the sim stepping"
+        assert viewer.update(), "the script's update right after the step draws"
+    finally:
+        viewer.close()

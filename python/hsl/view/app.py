@@ -514,10 +514,12 @@ class Viewer:
         if not self._drawing.acquire(blocking=False):
             return False
         try:
-            self._last_frame = now
             c0 = time.thread_time()
             drawn = self._draw(force, now)
             if drawn:
+                # Only a drawn frame counts: an attempt that found the sim stepping (the idle thread's, while a
+                # script steps) must not hold back the script's next update() for a whole period.
+                self._last_frame = now
                 # this frame in this thread, and what viser's threads spent since the last one (sending it)
                 server = _cpu_time(self._server_clocks)
                 cost = time.thread_time() - c0 + server - self._server_cpu
