@@ -11,8 +11,8 @@ the robot on a circle (0.1 m/s, 0.3 rad/s: it stays within 0.4 m of the start ho
 turn. Each repeat runs the bare loop (the viewer paused, its page still open),
 then the viewed loop. Prints the medians over the repeats: steps/s without and with the viewer and their ratio
 (1.0 = no slowdown), the viewer's frames per second (frames drawn / wall time of the viewed loop) and its
-measured frame cost, the CPU time of the update() calls per drawn frame (the thread's CPU clock: unlike wall
-time, it does not count what the OS gave other processes), the CPU time per step of the main thread (the sim and the update calls) and of the other
+measured frame cost, the CPU time of an update() call that draws and of one that returns at once (the
+thread's CPU clock: unlike wall time, it does not count what the OS gave other processes), the CPU time per step of the main thread (the sim and the update calls) and of the other
 threads of this process (viser's server thread encoding and sending the messages), the difference of each
 per drawn frame, and the CPU seconds per second of the browser (a separate process rendering WebGL in
 software here, on the same cores: with no GPU its rendering competes with the simulation). The CPU
@@ -92,19 +92,22 @@ def run(step, steps: int, viewer=None) -> dict[str, float]:
     seconds per wall second, frames per second drawn."""
     f0 = viewer.frames if viewer is not None else 0
     t0, c0, m0, b0 = time.perf_counter(), time.process_time(), time.thread_time(), browser_cpu()
-    upd = 0.0  # CPU of the update() calls (the thread's clock, immune to the machine's load)
+    drawing, skipped, n_skipped = 0.0, 0.0, 0  # CPU of the update() calls (the thread's clock, not wall time)
     for k in range(steps):
         step(k)
         if viewer is not None:
             u = time.thread_time()
-            viewer.update()
-            upd += time.thread_time() - u
+            if viewer.update():
+                drawing += time.thread_time() - u
+            else:
+                skipped += time.thread_time() - u
+                n_skipped += 1
     wall = time.perf_counter() - t0
     main, proc = time.thread_time() - m0, time.process_time() - c0
     frames = (viewer.frames - f0) if viewer is not None else 0
     return {"rate": steps / wall, "main": main / steps, "other": (proc - main) / steps,
             "browser": (browser_cpu() - b0) / wall, "fps": frames / wall,
-            "update": upd / frames if frames else 0.0}
+            "drawing": drawing / frames if frames else 0.0, "skipped": skipped / max(n_skipped, 1)}
 
 
 def main() -> None:
@@ -161,8 +164,8 @@ def main() -> None:
           " software WebGL shares this machine's cores)")
     print(f"frames/s drawn {fps:.1f}  ({runs(viewed, 'fps', '.1f')}); frame cost {1e3 * statistics.median(cost):.2f} ms"
           " (the viewer's running mean of a frame's CPU time, at the end of each run)")
-    print(f"CPU of the update() calls per drawn frame {1e3 * med(viewed, 'update'):.2f} ms "
-          f"({runs(viewed, 'update', '.4f')} s)")
+    print(f"CPU of an update() call that draws {1e3 * med(viewed, 'drawing'):.2f} ms "
+          f"({runs(viewed, 'drawing', '.4f')} s), of one that does not {1e6 * med(viewed, 'skipped'):.1f} us")
     for key, what in (("main", "main thread (sim + update calls)"), ("other", "other threads (viser's server)")):
         bc, vc = med(bare, key), med(viewed, key)
         print(f"CPU per step, {what}: {1e6 * bc:.1f} us without, {1e6 * vc:.1f} us with the viewer"

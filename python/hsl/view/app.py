@@ -388,7 +388,7 @@ class _Rolling:
     def clear(self) -> None:
         self.count = self.head = 0
 
-    def append(self, t: float, **rows: np.ndarray) -> None:
+    def append(self, t: float, **rows: Any) -> None:  # arrays of the rows' widths, or a scalar for all
         if self.count and t < self.t[(self.head - 1) % self.capacity]:
             self.clear()  # the sim was reset: time went back
         k = self.head
