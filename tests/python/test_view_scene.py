@@ -182,6 +182,16 @@ def test_truncated_recording_keeps_what_was_read_and_says_where(tmp_path):
     assert len(rec.entities) == N_BODIES + 1, "the scene (written first) survives"
     assert 100 < len(rec.tf_t) < 1501, len(rec.tf_t)
     assert rec.joint_states is not None and abs(len(rec.joint_states.t) - len(rec.tf_t)) <= 1
+    if importlib.util.find_spec("viser") is not None:  # the page shows what was read: the robot, to the cut
+        replay = view.Replay(rec, port=free_port())
+        try:
+            assert replay.tree.drawn >= N_BODIES and replay.tree.axes == []
+            replay.show(rec.duration)
+            chest = replay.tree.nodes["chest"]
+            assert np.allclose(chest.position, rec.tf["chest"][-1][:3], atol=2e-4)
+            assert "truncated" in replay.info.content
+        finally:
+            replay.close()
 
 
 def test_not_an_mcap_and_missing_file_are_clear_errors(tmp_path):
