@@ -488,7 +488,7 @@ class Viewer:
             self._plots["gyro"] = _plot(self.server, "IMU gyro", np.zeros(2), [np.zeros(2)] * 3, ["x", "y", "z"],
                                         "rad/s")
         self._plots_on = plots
-        self._last_frame = 0.0
+        self._next_frame = 0.0  # [s] of time.monotonic(): no frame before it (1 / rate, cost / budget)
         self._server_cpu = _cpu_time(self._server_clocks)
         self._drawing = threading.Lock()  # the script's update() and the idle thread's never draw at once
         self._stop = threading.Event()
@@ -503,13 +503,10 @@ class Viewer:
 
     def update(self, force: bool = False) -> bool:
         """Draws the sim if the last frame is older than ``1 / rate`` and than ``frame_cost / budget`` (or
-        ``force``); call it after each step in a loop (a skipped call costs about a microsecond). ``False`` if
-        nothing was drawn."""
+        ``force``); call it after each step in a loop (a skipped call is one clock read and a comparison,
+        well under a microsecond). ``False`` if nothing was drawn."""
         now = time.monotonic()
-        interval = 1.0 / self.rate
-        if self.budget is not None:
-            interval = max(interval, self.frame_cost / self.budget)
-        if not force and now - self._last_frame < interval:
+        if not force and now < self._next_frame:
             return False
         if not self._drawing.acquire(blocking=False):
             return False
@@ -519,12 +516,15 @@ class Viewer:
             if drawn:
                 # Only a drawn frame counts: an attempt that found the sim stepping (the idle thread's, while a
                 # script steps) must not hold back the script's next update() for a whole period.
-                self._last_frame = now
                 # this frame in this thread, and what viser's threads spent since the last one (sending it)
                 server = _cpu_time(self._server_clocks)
                 cost = time.thread_time() - c0 + server - self._server_cpu
                 self._server_cpu = server
                 self.frame_cost = cost if self.frames <= 1 else 0.8 * self.frame_cost + 0.2 * cost
+                interval = 1.0 / self.rate
+                if self.budget is not None:
+                    interval = max(interval, self.frame_cost / self.budget)
+                self._next_frame = now + interval
         finally:
             self._drawing.release()
         return drawn
