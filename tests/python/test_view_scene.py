@@ -309,7 +309,8 @@ def test_live_viewer_rejects_a_bad_rate_or_budget():
 
     sim = hsl.Sim()
     for kwargs in ({"rate": 0.0}, {"rate": float("nan")}, {"rate": float("inf")}, {"budget": 0.0},
-                   {"budget": 1.5}, {"window": 0.0}, {"window": float("nan")}):
+                   {"budget": 1.5}, {"window": 0.0}, {"window": float("nan")}, {"rate": "fast"},
+                   {"budget": [0.1]}, {"window": None}, {"rate": True}):
         with pytest.raises(hsl.ArgumentError, match=next(iter(kwargs))):
             hsl.view.Viewer(sim, **kwargs)
 

@@ -431,6 +431,8 @@ class Viewer:
 
     def __init__(self, sim: Any, port: int = 8080, host: str = "127.0.0.1", rate: float = 30.0,
                  plots: bool = True, window: float = 10.0, budget: Optional[float] = 0.05) -> None:
+        rate, window = _number("rate", rate), _number("window", window)
+        budget = None if budget is None else _number("budget", budget)
         if not rate > 0 or not math.isfinite(rate):
             raise ArgumentError(f"rate {rate}: frames per second must be positive and finite")
         if budget is not None and not 0 < budget <= 1:
@@ -586,6 +588,15 @@ class Viewer:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool):
+        raise ArgumentError(f"{name} {value!r}: a number expected, not a bool")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"{name} {value!r}: a number expected") from None
 
 
 def _cpu_clocks(threads: list[threading.Thread]) -> list[int]:
