@@ -3,7 +3,7 @@ viewer, and with `hsl.view.Viewer(sim)` drawing to a connected headless Chromium
 frames per second the viewer drew.
 
     python benches/view_overhead.py [--steps 20000] [--repeats 5] [--rate 30] [--budget 0.05|none]
-                                    [--motion arm|walk]
+                                    [--motion arm|walk] [--no-browser]
 
 `--motion arm` swings the right arm (a goal step every 500 steps: most links stand still); `--motion walk` walks
 the robot on a circle (0.1 m/s, 0.3 rad/s: it stays within 0.4 m of the start however long the bench runs) with
@@ -117,6 +117,7 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=30.0, help="viewer frames per second")
     ap.add_argument("--budget", default="0.05", help="the viewer's CPU budget, or 'none' (always `rate`)")
     ap.add_argument("--motion", choices=("arm", "walk"), default="arm")
+    ap.add_argument("--no-browser", action="store_true", help="no page open: the viewer's cost alone")
     args = ap.parse_args()
     budget = None if args.budget == "none" else float(args.budget)
     from playwright.sync_api import sync_playwright
@@ -129,14 +130,15 @@ def main() -> None:
     cost: list[float] = []
     load0 = os.getloadavg()
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium, args=flags, headless=True)
+        browser = None if args.no_browser else p.chromium.launch(executable_path=chromium, args=flags, headless=True)
         sim = hsl.Sim(noise=False)
         step = make_stepper(sim, args.motion)
         viewer = hsl.view.Viewer(sim, port=free_port(), rate=args.rate, budget=budget)
-        page = browser.new_page(viewport={"width": 1280, "height": 800})
-        page.goto(viewer.url)
-        page.wait_for_selector("text=Connected", timeout=180_000)
-        time.sleep(5.0)  # the meshes arrive
+        if browser is not None:
+            page = browser.new_page(viewport={"width": 1280, "height": 800})
+            page.goto(viewer.url)
+            page.wait_for_selector("text=Connected", timeout=180_000)
+            time.sleep(5.0)  # the meshes arrive
         for _ in range(args.repeats):
             viewer.pause()  # the bare loop: same process, same sim, page open but not drawn
             time.sleep(0.2)
@@ -145,7 +147,8 @@ def main() -> None:
             viewed.append(run(step, args.steps, viewer))
             cost.append(viewer.frame_cost)
         viewer.close()
-        browser.close()
+        if browser is not None:
+            browser.close()
     load1 = os.getloadavg()
 
     def med(runs: list[dict[str, float]], key: str) -> float:
@@ -157,7 +160,8 @@ def main() -> None:
     b, v = med(bare, "rate"), med(viewed, "rate")
     fps = med(viewed, "fps")
     print(f"{cpu_name()}; load average {load0[0]:.1f} before, {load1[0]:.1f} after; motion {args.motion}, "
-          f"rate {args.rate:g}, budget {budget}, {args.repeats} x {args.steps} steps (medians; the runs in brackets)")
+          f"rate {args.rate:g}, budget {budget}, {args.repeats} x {args.steps} steps, "
+          f"{'no browser' if args.no_browser else 'headless Chromium connected'} (medians; the runs in brackets)")
     print(f"steps/s without viewer {b:8.0f}  ({runs(bare, 'rate', '.0f')})")
     print(f"steps/s with viewer    {v:8.0f}  ({runs(viewed, 'rate', '.0f')})")
     print(f"ratio {v / b:.3f}: the viewer slows the simulation by {100 * (1 - v / b):.1f} % (wall clock; the browser's"
