@@ -3,7 +3,10 @@ reading of recordings, complete and damaged."""
 
 from __future__ import annotations
 
+import importlib.util
+import math
 import shutil
+import time
 
 import numpy as np
 import pytest
@@ -175,10 +178,20 @@ def test_truncated_recording_keeps_what_was_read_and_says_where(tmp_path):
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[: len(data) - 1_500_000])
     rec = view.load(cut)
-    assert any("truncated" in n and str(cut) in n for n in rec.notes), rec.notes
+    assert any("truncated" in n and str(cut) in n and ": )" not in n for n in rec.notes), rec.notes
     assert len(rec.entities) == N_BODIES + 1, "the scene (written first) survives"
     assert 100 < len(rec.tf_t) < 1501, len(rec.tf_t)
     assert rec.joint_states is not None and abs(len(rec.joint_states.t) - len(rec.tf_t)) <= 1
+    if importlib.util.find_spec("viser") is not None:  # the page shows what was read: the robot, to the cut
+        replay = view.Replay(rec, port=free_port())
+        try:
+            assert replay.tree.drawn >= N_BODIES and replay.tree.axes == []
+            replay.show(rec.duration)
+            chest = replay.tree.nodes["chest"]
+            assert np.allclose(chest.position, rec.tf["chest"][-1][:3], atol=2e-4)
+            assert "truncated" in replay.info.content
+        finally:
+            replay.close()
 
 
 def test_not_an_mcap_and_missing_file_are_clear_errors(tmp_path):
@@ -207,6 +220,14 @@ def test_recording_without_description_or_scene_still_shows_the_frames(recording
         w.finish()
     rec = view.load(out)
     assert rec.entities == [] and len(rec.tf_t) == len(msgs)
+    if importlib.util.find_spec("viser") is not None:  # the page draws the TF frames as axes, as the note says
+        replay = view.Replay(rec, port=free_port())
+        try:
+            assert replay.tree.drawn == 0 and set(replay.tree.axes) == set(rec.parents)
+            assert all(replay.tree.nodes[f].show_axes for f in rec.parents)
+            replay.show(rec.duration)
+        finally:
+            replay.close()
     text = "\n".join(rec.notes)
     for missing in ("no /scene and no /robot_description", "no /robot_description", "no /imu", "/foot/left/fsr"):
         assert missing in text, missing
@@ -218,9 +239,49 @@ def test_urdf_fallback_names_the_mesh_that_does_not_resolve(tmp_path):
     for name in ("Chest.STL", "Head.STL"):
         shutil.copy(ASSETS / "meshes" / name, tmp_path / "meshes" / name)
     ents, notes = geometry.from_urdf(urdf, tmp_path, "robot_meshes.urdf")
-    assert {e["frame_id"] for e in ents} == {"chest", "head"}, "what resolves is drawn"
+    assert {e["frame_id"] for e in ents if e["primitives"]} == {"chest", "head"}, "what resolves is drawn"
+    assert len(ents) == N_BODIES, "the others are empty entities (the viewer draws their frames' axes)"
     assert len(notes) == 19 and all("does not resolve" in n for n in notes)
     assert any("Left_Foot.STL" in n and str(tmp_path / "meshes" / "Left_Foot.STL") in n for n in notes)
+    assert geometry.unresolved_meshes(urdf, tmp_path, "robot_meshes.urdf") == notes, "the same notes, unread"
+
+
+def test_live_view_of_a_sim_whose_meshes_do_not_resolve_names_them_and_draws_the_frames(tmp_path):
+    """hsl.Sim.from_urdf leaves a visual mesh it cannot read out (the simulation runs): the live view names each
+    missing file, where it looked, on the terminal and the page, draws what resolves, and the axes of the
+    bodies whose meshes are missing."""
+    pytest.importorskip("viser")
+    urdf = tmp_path / "robot_meshes.urdf"
+    shutil.copy(ASSETS / "robot_meshes.urdf", urdf)
+    (tmp_path / "meshes").mkdir()
+    shutil.copy(ASSETS / "meshes" / "Chest.STL", tmp_path / "meshes" / "Chest.STL")
+    sim = hsl.Sim.from_urdf(urdf, noise=False)
+    viewer = hsl.view.Viewer(sim, port=free_port())
+    try:
+        missing = [n for n in viewer.notes if "does not resolve" in n]
+        assert len(missing) == N_BODIES - 1, viewer.notes  # a visual mesh per body (Hip1.STL twice), the chest found
+        assert all(n.startswith(str(urdf)) for n in missing)
+        assert any(str(tmp_path / "meshes" / "Head.STL") in n and "link 'head'" in n for n in missing)
+        assert viewer.tree.drawn >= 2, "the chest mesh and the floor are drawn"
+        assert "chest" not in viewer.tree.axes and {"head", "r_foot", "l_forearm"} <= set(viewer.tree.axes)
+        assert viewer.tree.nodes["head"].show_axes and not viewer.tree.nodes["chest"].show_axes
+        sim.step(50)
+        assert viewer.update(force=True), "the bodies still move"
+    finally:
+        viewer.close()
+    # Its recording: /scene holds the chest's mesh only; the reader names each link's missing mesh file.
+    path = tmp_path / "missing.mcap"
+    with sim.record(path, every=10):
+        sim.step(100)
+    rec = view.load(path)
+    empty = [n for n in rec.notes if "has no geometry" in n]
+    assert len(empty) == N_BODIES - 1 and all(n.startswith(str(path)) for n in empty), rec.notes
+    assert any("'robot/head'" in n and "'meshes/Head.STL'" in n for n in empty), empty
+    replay = view.Replay(rec, port=free_port())
+    try:
+        assert "head" in replay.tree.axes and "chest" not in replay.tree.axes
+    finally:
+        replay.close()
 
 
 def test_sim_scene_and_body_poses_agree_with_frame_pose():
@@ -247,8 +308,10 @@ def test_live_viewer_rejects_a_bad_rate_or_budget():
     import hsl.view
 
     sim = hsl.Sim()
-    for kwargs in ({"rate": 0.0}, {"rate": float("nan")}, {"budget": 0.0}, {"budget": 1.5}):
-        with pytest.raises(ValueError, match="rate|budget"):
+    for kwargs in ({"rate": 0.0}, {"rate": float("nan")}, {"rate": float("inf")}, {"budget": 0.0},
+                   {"budget": 1.5}, {"window": 0.0}, {"window": float("nan")}, {"rate": "fast"},
+                   {"budget": [0.1]}, {"window": None}, {"rate": True}):
+        with pytest.raises(hsl.ArgumentError, match=next(iter(kwargs))):
             hsl.view.Viewer(sim, **kwargs)
 
 
@@ -289,3 +352,162 @@ def test_a_field_recording_holds_the_turf_lines_goals_and_ball_for_foxglove(tmp_
         spheres=[fx.SpherePrimitive(size=fx.Vector3(x=s.size.x, y=s.size.y, z=s.size.z),
                                     color=fx.Color(r=s.color.r, g=s.color.g, b=s.color.b, a=s.color.a))])]).encode()
     assert len(encoded) > 20
+
+
+def test_parent_from_child_composes_back_to_the_world_poses(rng):
+    """geometry.parent_from_child against 4x4 matrices: world_from_parent @ parent_from_child = world_from_child."""
+    n = 9
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    world = np.hstack([rng.uniform(-1, 1, size=(n, 3)), q])
+    parent = np.array([-1, 0, 1, 2, 0, 4, -1, 6, 3])
+
+    def matrix(p):
+        x, y, z, w = p[3:]
+        m = np.eye(4)
+        m[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+        m[:3, 3] = p[:3]
+        return m
+
+    out = geometry.parent_from_child(world, parent, np.empty_like(world))
+    for k in range(n):
+        base = matrix(world[parent[k]]) if parent[k] >= 0 else np.eye(4)
+        assert np.allclose(base @ matrix(out[k]), matrix(world[k]), atol=1e-12), k
+        assert np.linalg.norm(out[k, 3:]) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_body_tree_of_the_builtin_urdf():
+    sim = hsl.Sim()
+    parents = geometry.urdf_body_parents(hsl._hsl._builtin_urdf(), sim.body_names)
+    assert parents["chest"] == "world" and parents["r_lower_leg"] == "r_thigh" and parents["head"] == "neck"
+    assert sum(p == "world" for p in parents.values()) == 1 and set(parents) == set(sim.body_names)
+    with pytest.raises(ValueError, match="no link named tail"):
+        geometry.urdf_body_parents(hsl._hsl._builtin_urdf(), sim.body_names + ["tail"])
+    with pytest.raises(ValueError, match="not valid XML"):
+        geometry.urdf_body_parents("<robot", sim.body_names)
+
+
+def drawn_world_from_body(viewer):
+    """What the page draws: the handles' poses (viser's server-side copies of what it sent) composed down the
+    viewer's tree, as {body: 4x4 world_from_body}."""
+    out = {"world": np.eye(4)}
+
+    def pose(f):
+        if f not in out:
+            h = viewer.tree.nodes[f]
+            w, x, y, z = h.wxyz
+            m = np.eye(4)
+            m[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+            m[:3, 3] = h.position
+            out[f] = pose(viewer.parents[f]) @ m
+        return out[f]
+
+    return {b: pose(b) for b in viewer.bodies}
+
+
+def free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_live_view_draws_every_body_within_the_tolerances_and_sends_only_what_moves():
+    """The live view sends a pose only when it moved visibly (hsl.view.app.PoseBatch): each body's drawn pose
+    stays within the tolerances summed down its chain of the truth, a standing robot sends nothing, and a moving
+    arm sends about one orientation per moving joint, never the positions the joints carry."""
+    pytest.importorskip("viser")
+    from hsl.view import app
+
+    sim = hsl.Sim(noise=False)
+    viewer = hsl.view.Viewer(sim, port=free_port(), budget=None)
+    viewer.pause()  # only this test's update() calls draw
+    try:
+        assert viewer.notes == [] and viewer.parents["r_forearm"] == "r_upper_arm"
+
+        def chain(b):
+            while b != "world":
+                yield b
+                b = viewer.parents[b]
+
+        def check():
+            drawn = drawn_world_from_body(viewer)
+            for b in viewer.bodies:
+                true = sim.frame_pose(b)
+                bound = sum(app.POSITION_TOLERANCE + app.ANGLE_TOLERANCE
+                            * np.linalg.norm(true[:3, 3] - sim.frame_pose(a)[:3, 3]) for a in chain(b))
+                assert np.linalg.norm(drawn[b][:3, 3] - true[:3, 3]) <= bound + 1e-9, b
+                cos = (np.trace(drawn[b][:3, :3].T @ true[:3, :3]) - 1) / 2
+                angle = math.acos(min(1.0, cos))
+                assert angle <= app.ANGLE_TOLERANCE * len(list(chain(b))) + 1e-7, (b, angle)
+
+        sim.step(1500)  # settle standing
+        viewer.update(force=True)
+        check()
+        m0 = viewer.poses.messages
+        for _ in range(20):
+            sim.step(33)
+            viewer.update(force=True)
+        assert viewer.poses.messages == m0, "a robot standing still sends no pose"
+        sim.set_goal("r_shoulder_pitch", -1.2)
+        sim.set_goal("r_elbow", 0.8)
+        per_frame = []
+        for _ in range(30):
+            sim.step(33)
+            m = viewer.poses.messages
+            viewer.update(force=True)
+            per_frame.append(viewer.poses.messages - m)
+            check()
+        assert max(per_frame) >= 2, "the arm moved and was sent"
+        # two joints move (r_shoulder, r_forearm), the body sways a little on its feet: far fewer than the
+        # 42 messages (21 positions, 21 orientations) of posing every body in the world frame
+        assert np.median(per_frame) <= 8, per_frame
+    finally:
+        viewer.close()
+
+
+def test_rolling_plot_history_keeps_the_window_in_order_and_restarts_on_reset():
+    pytest.importorskip("viser")
+    from hsl.view.app import _Rolling
+
+    r = _Rolling(5, {"x": 2})
+    for k in range(8):
+        r.append(0.1 * k, x=[k, -k])
+    t, rows = r.window(10.0)
+    assert np.allclose(t, [0.3, 0.4, 0.5, 0.6, 0.7]) and np.array_equal(rows["x"][:, 0], [3, 4, 5, 6, 7])
+    t, rows = r.window(0.25)
+    assert np.allclose(t, [0.5, 0.6, 0.7])
+    r.append(0.0, x=[9, 9])  # time went back: a reset
+    t, rows = r.window(10.0)
+    assert np.allclose(t, [0.0]) and np.array_equal(rows["x"], [[9, 9]])
+
+
+def test_live_view_attempt_during_a_step_does_not_hold_back_the_next_update():
+    """Regression: the idle thread's update() that finds the sim stepping draws nothing and must not count as a
+    frame, or a script stepping in a loop is throttled by it (seen: 8 frames in 2 s at rate 30 on a loaded
+    machine, the idle thread's failed attempts resetting the frame clock)."""
+    import threading
+
+    pytest.importorskip("viser")
+    sim = hsl.Sim(noise=False)
+    viewer = hsl.view.Viewer(sim, port=free_port(), rate=1.0, budget=None)  # a frame a second at most
+    viewer.pause()
+    try:
+        viewer.update(force=True)
+        time.sleep(1.05)  # the next update may draw
+        skipped = viewer.skipped
+        attempt = threading.Thread(target=lambda: (time.sleep(0.05), viewer.update()))
+        attempt.start()
+        t0 = time.monotonic()
+        sim.step(5000)  # the GIL is released: the attempt runs during the step
+        attempt.join()
+        assert time.monotonic() - t0 > 0.05, "the step outlasted the attempt's delay"
+        assert viewer.skipped == skipped + 1, "the attempt found the sim stepping"
+        assert viewer.update(), "the script's update right after the step draws"
+    finally:
+        viewer.close()

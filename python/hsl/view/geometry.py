@@ -139,7 +139,8 @@ def _quat_from_rpy(rpy: np.ndarray) -> np.ndarray:
 def from_urdf(urdf: str, base_dir: Path | None, where: str) -> tuple[list[Entity], list[str]]:
     """Entities of the visuals of a URDF text, one per link (frame = the link), with their material
     colours. Relative mesh paths resolve against ``base_dir``; ``package://`` against the folders of
-    ``ROS_PACKAGE_PATH``. A mesh that does not resolve or does not parse is a note, not an error."""
+    ``ROS_PACKAGE_PATH``. A mesh that does not resolve or does not parse is a note, not an error; a link whose
+    visuals all failed is an entity with no primitive (the viewer draws that frame's axes)."""
     notes: list[str] = []
     try:
         root = ET.fromstring(urdf)
@@ -189,25 +190,65 @@ def from_urdf(urdf: str, base_dir: Path | None, where: str) -> tuple[list[Entity
                     notes.append(f"{label}: geometry <{shape.tag}> is not drawn")
             except (ValueError, TypeError) as err:
                 notes.append(f"{label}: {err}")
-        if prims:
+        if prims or link.findall("visual"):  # a link whose visuals all failed: an empty entity (its axes are drawn)
             entities.append(dict(id=f"robot/{name}", frame_id=name, primitives=prims))
     return entities, notes
 
 
-def _load_mesh(filename: str, scale: np.ndarray, base_dir: Path | None, label: str,
-               notes: list[str]) -> tuple[np.ndarray, np.ndarray] | None:
+def _mesh_candidates(filename: str, base_dir: Path | None) -> list[Path]:
+    """Where a URDF mesh file name may be: relative to ``base_dir``, or under a ``ROS_PACKAGE_PATH`` folder
+    (none for a ``package://`` name without ROS_PACKAGE_PATH)."""
     rel = filename.removeprefix("file://")
     if rel.startswith("package://"):
         pkg, _, rest = rel[len("package://"):].partition("/")
-        roots = [Path(p) / pkg for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
-        candidates = [r / rest for r in roots]
-        if not candidates:
-            notes.append(f"{label}: mesh {filename!r} is a package:// path and ROS_PACKAGE_PATH is not set; "
-                         "not drawn")
-            return None
-    else:
-        p = Path(rel)
-        candidates = [p] if p.is_absolute() or base_dir is None else [base_dir / p]
+        return [Path(p) / pkg / rest for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    p = Path(rel)
+    return [p] if p.is_absolute() or base_dir is None else [base_dir / p]
+
+
+def _not_found(filename: str, candidates: list[Path], label: str) -> str:
+    if not candidates:
+        return f"{label}: mesh {filename!r} is a package:// path and ROS_PACKAGE_PATH is not set; not drawn"
+    looked = ", ".join(str(c) for c in candidates)
+    return f"{label}: mesh {filename!r} does not resolve (looked for {looked}); not drawn"
+
+
+def urdf_visual_meshes(urdf: str) -> dict[str, list[str]]:
+    """link -> the file names of its visual meshes, in document order (empty for text that is no XML)."""
+    try:
+        root = ET.fromstring(urdf)
+    except ET.ParseError:
+        return {}
+    out: dict[str, list[str]] = {}
+    for link in root.findall("link"):
+        for mesh in link.findall("visual/geometry/mesh"):
+            out.setdefault(link.get("name", ""), []).append(mesh.get("filename", ""))
+    return out
+
+
+def unresolved_meshes(urdf: str, base_dir: Path | None, where: str) -> list[str]:
+    """A note for each visual mesh of a URDF text that is no file (as :func:`from_urdf` would say it), without
+    reading the meshes."""
+    try:
+        root = ET.fromstring(urdf)
+    except ET.ParseError:
+        return []  # said by whoever parses it
+    notes = []
+    for link in root.findall("link"):
+        for k, vis in enumerate(link.findall("visual")):
+            mesh = vis.find("geometry/mesh")
+            if mesh is None:
+                continue
+            filename = mesh.get("filename", "")
+            candidates = _mesh_candidates(filename, base_dir)
+            if not any(c.is_file() for c in candidates):
+                notes.append(_not_found(filename, candidates, f"{where}: link {link.get('name', '')!r} visual {k}"))
+    return notes
+
+
+def _load_mesh(filename: str, scale: np.ndarray, base_dir: Path | None, label: str,
+               notes: list[str]) -> tuple[np.ndarray, np.ndarray] | None:
+    candidates = _mesh_candidates(filename, base_dir)
     for c in candidates:
         if c.is_file():
             try:
@@ -215,6 +256,59 @@ def _load_mesh(filename: str, scale: np.ndarray, base_dir: Path | None, label: s
             except MeshFormatError as err:
                 notes.append(f"{label}: mesh {c}: {err}; not drawn")
                 return None
-    looked = ", ".join(str(c) for c in candidates)
-    notes.append(f"{label}: mesh {filename!r} does not resolve (looked for {looked}); not drawn")
+    notes.append(_not_found(filename, candidates, label))
     return None
+
+
+def parent_from_child(world: np.ndarray, parent: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``parent_from_child`` poses of frames given as ``world_from_frame`` rows: ``world`` (N, 7) [x, y, z [m],
+    qx, qy, qz, qw], ``parent`` (N,) the row of each frame's parent (-1: the world). Written into ``out``
+    (N, 7), which is returned; ``out`` must not be ``world``. (Component arithmetic on (N,) columns: np.cross
+    costs more than all of it for 21 rows.)"""
+    out[:] = world
+    rows = np.flatnonzero(parent >= 0)
+    if not len(rows):
+        return out
+    p, c = world[parent[rows]].T, world[rows].T
+    ux, uy, uz, w = -p[3], -p[4], -p[5], p[6]  # conj(q_parent)
+    dx, dy, dz = c[0] - p[0], c[1] - p[1], c[2] - p[2]
+    # rotate d by conj(q_parent): d + w t + u x t, t = 2 u x d
+    tx, ty, tz = 2 * (uy * dz - uz * dy), 2 * (uz * dx - ux * dz), 2 * (ux * dy - uy * dx)
+    o = out[rows].T
+    o[0] = dx + w * tx + (uy * tz - uz * ty)
+    o[1] = dy + w * ty + (uz * tx - ux * tz)
+    o[2] = dz + w * tz + (ux * ty - uy * tx)
+    # conj(q_parent) * q_child
+    vx, vy, vz, s = c[3], c[4], c[5], c[6]
+    o[3] = w * vx + s * ux + (uy * vz - uz * vy)
+    o[4] = w * vy + s * uy + (uz * vx - ux * vz)
+    o[5] = w * vz + s * uz + (ux * vy - uy * vx)
+    o[6] = w * s - (ux * vx + uy * vy + uz * vz)
+    out[rows] = o.T
+    return out
+
+
+def urdf_body_parents(urdf: str, bodies: list[str]) -> dict[str, str]:
+    """Each body's parent body in a URDF's joint tree (``"world"`` for a root), over links that are not bodies
+    (merged by fixed joints). Raises ValueError for text that is not a URDF or holds a body as no link."""
+    try:
+        root = ET.fromstring(urdf)
+    except ET.ParseError as err:
+        raise ValueError(f"not valid XML ({err})") from None
+    links = {link.get("name") for link in root.findall("link")}
+    up: dict[str, str] = {}
+    for j in root.findall("joint"):
+        p, c = j.find("parent"), j.find("child")
+        if p is not None and c is not None:
+            up[str(c.get("link"))] = str(p.get("link"))
+    missing = [b for b in bodies if b not in links]
+    if missing:
+        raise ValueError(f"no link named {', '.join(missing)}")
+    body_set, out = set(bodies), {}
+    for b in bodies:
+        link, seen = up.get(b), {b}
+        while link is not None and link not in body_set and link not in seen:
+            seen.add(link)
+            link = up.get(link)
+        out[b] = link if link is not None and link in body_set else "world"
+    return out
