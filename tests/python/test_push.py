@@ -23,11 +23,13 @@ def test_feedback_on_survives_a_push_that_feedback_off_does_not(name, direction,
 
 
 @pytest.mark.parametrize(
-    "name, direction, impulse",
-    [("right", (0.0, -1.0), 2.0), ("forward", (1.0, 0.0), 3.0)],
+    "name, direction, impulse, phase",
+    [("backward", (-1.0, 0.0), 2.5, 0.0), ("left", (0.0, 1.0), 2.25, 0.5)],
 )
-def test_zmp_feedback_on_survives_a_push_that_feedback_off_does_not(name, direction, impulse):
-    # Seed 0, phase 0 (measured: 2.0 N s right, on survives at all four quarter phases, off falls at three;
-    # 3.0 N s forward, on at all four, off falls at three, this one among them).
-    assert survives(impulse, direction, True, seed=0, phase=0.0, gait="zmp"), f"{name} {impulse} N s, on"
-    assert not survives(impulse, direction, False, seed=0, phase=0.0, gait="zmp"), f"{name} {impulse} N s, off"
+def test_zmp_feedback_on_survives_a_push_that_feedback_off_does_not(name, direction, impulse, phase):
+    # Seed 0, with the compliance compensation of zmp.toml (measured, medians over four quarter phases: on
+    # 2.50 N s backward and to the left, off 1.88 N s both; at phase 0 backward, on survives 2.25 and 2.5 N s
+    # and off neither; 2.25 N s left: off survives at phases 0 and 0.25, falls at 0.5 and 0.75, on at all four).
+    kw = dict(seed=0, phase=phase, gait="zmp")
+    assert survives(impulse, direction, True, **kw), f"{name} {impulse} N s, on"
+    assert not survives(impulse, direction, False, **kw), f"{name} {impulse} N s, off"
