@@ -3,11 +3,18 @@
 //! present positions, the CM730's gyro and accelerometer and both foot boards, over Protocol 1.0. Counts the
 //! cycles whose BULK_READ did not complete before the next cycle (missed) and those that overran the period.
 //!
-//! `cargo run -p hsl-sim --example darwin_client -- 127.0.0.1:5000 [seconds, 60]`
+//! `cargo run -p hsl-sim --features serve --example darwin_client -- 127.0.0.1:5000 [seconds, 60]`, or over the
+//! serial port of `hsl-sim serve --pty --link /tmp/hsl-ttyUSB0 --realtime`: `... -- /tmp/hsl-ttyUSB0 [seconds]`
+//! (an argument with a `/` is a device path, opened in raw mode as the Darwin-OP framework opens its port).
 
+use std::fs::File;
 use std::io::{Read, Write};
 use std::net::TcpStream;
+use std::os::fd::AsFd;
 use std::time::{Duration, Instant};
+
+use nix::poll::{PollFd, PollFlags, PollTimeout};
+use nix::sys::termios;
 
 use hsl_dxl::{Direction, Frame, InstructionPacket, Parser, Protocol, code};
 use hsl_sim::scenario::{SQUAT_LEG_P_GAIN, Scenario, ScenarioKind};
@@ -15,11 +22,69 @@ use hsl_sim::{Model, SimOptions};
 
 const PERIOD: Duration = Duration::from_millis(8);
 
+/// The robot's bus: TCP, or a serial device (the pseudo-terminal of `hsl-sim serve --pty`).
+enum Link {
+    Tcp(TcpStream),
+    Tty(File),
+}
+
+impl Link {
+    fn open(addr: &str) -> Link {
+        if !addr.contains('/') {
+            let s = TcpStream::connect(addr).expect("connect");
+            s.set_nodelay(true).unwrap();
+            s.set_read_timeout(Some(Duration::from_millis(1))).unwrap();
+            return Link::Tcp(s);
+        }
+        let f = File::options()
+            .read(true)
+            .write(true)
+            .open(addr)
+            .unwrap_or_else(|e| panic!("open {addr}: {e}"));
+        let mut t = termios::tcgetattr(f.as_fd()).expect("a terminal");
+        termios::cfmakeraw(&mut t);
+        termios::tcsetattr(f.as_fd(), termios::SetArg::TCSANOW, &t).unwrap();
+        Link::Tty(f)
+    }
+    fn send(&mut self, bytes: &[u8]) {
+        match self {
+            Link::Tcp(s) => s.write_all(bytes).unwrap(),
+            Link::Tty(f) => f.write_all(bytes).unwrap(),
+        }
+    }
+    /// What arrives within about 1 ms (0 bytes: nothing did).
+    fn recv(&mut self, buf: &mut [u8]) -> usize {
+        match self {
+            Link::Tcp(s) => match s.read(buf) {
+                Ok(0) => panic!("the server closed the connection"),
+                Ok(n) => n,
+                Err(_) => 0,
+            },
+            Link::Tty(f) => {
+                let mut fds = [PollFd::new(f.as_fd(), PollFlags::POLLIN)];
+                match nix::poll::poll(&mut fds, PollTimeout::from(1u8)) {
+                    Ok(0) | Err(nix::errno::Errno::EINTR) => 0,
+                    Ok(_) => {
+                        if fds[0]
+                            .revents()
+                            .is_some_and(|r| r.contains(PollFlags::POLLHUP))
+                        {
+                            panic!("the server closed the serial port");
+                        }
+                        f.read(buf).unwrap()
+                    }
+                    Err(e) => panic!("poll the serial port: {e}"),
+                }
+            }
+        }
+    }
+}
+
 fn main() {
     let mut args = std::env::args().skip(1);
     let addr = args
         .next()
-        .expect("usage: darwin_client HOST:PORT [seconds]");
+        .expect("usage: darwin_client HOST:PORT|DEVICE [seconds]");
     let seconds: f64 = args.next().map_or(60.0, |s| s.parse().expect("seconds"));
     let model = Model::builtin(SimOptions::default()).unwrap();
     let mut squat = Scenario::new(ScenarioKind::Squat, &model).unwrap();
@@ -39,20 +104,15 @@ fn main() {
             ))
         })
         .collect();
-    let mut s = TcpStream::connect(&addr).expect("connect");
-    s.set_nodelay(true).unwrap();
-    s.set_read_timeout(Some(Duration::from_millis(1))).unwrap();
+    let mut s = Link::open(&addr);
     let mut parser = Parser::new(Protocol::V1, Direction::ToHost);
     let mut buf = [0u8; 4096];
-    let mut transact = |s: &mut TcpStream, bytes: &[u8], expect: usize, deadline: Instant| {
-        s.write_all(bytes).unwrap();
+    let mut transact = |s: &mut Link, bytes: &[u8], expect: usize, deadline: Instant| {
+        s.send(bytes);
         let mut got = Vec::new();
         while got.len() < expect && Instant::now() < deadline {
-            match s.read(&mut buf) {
-                Ok(0) => panic!("the server closed the connection"),
-                Ok(n) => parser.push(&buf[..n]),
-                Err(_) => {}
-            }
+            let n = s.recv(&mut buf);
+            parser.push(&buf[..n]);
             while let Some(f) = parser.next_frame() {
                 if let Frame::Status(p) = f {
                     got.push(p);
