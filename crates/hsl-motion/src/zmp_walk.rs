@@ -11,10 +11,15 @@
 //! command in effect, so the preview sees the walk the command asks for.
 //!
 //! ZMP reference: on the stance foot (at `zmp_x`, `zmp_y` inward in the sole frame) during single support,
-//! moving linearly to the next foot over double support. A walk starts with a weight shift from between the
+//! moving linearly to the next foot over double support (arriving `zmp_lead` before it ends). A walk starts with a weight shift from between the
 //! feet onto the first stance foot (`shift_time`, on a smoothstep, after `start_delay`: the ZMP of a cart can
 //! only move the cart by first moving the other way, and the delay lets the preview do that within the
 //! feet), and a stop ends with the feet side by side and the ZMP shifted back between them.
+//!
+//! Compliance compensation: each leg goal gets `gain · τ / K` added, `τ` the torque its servo must apply to
+//! carry the planned quasi-static load ([`BodyModel::leg_load_torques`]: the planned ground force `M (g + a)`
+//! at the planned ZMP, shared between the feet in double support, and the legs' weight), `K` the servo's
+//! stiffness at its gains (`[compliance]` of `zmp.toml`), so that the joints sag to where the plan has them.
 //!
 //! Swing foot: it lifts and lands vertically (`foot_height sin²(π τ)`), and moves over the ground on a
 //! minimum-jerk profile in the middle `1 − 2 swing_flat` of the single support, so it lands without sliding.
