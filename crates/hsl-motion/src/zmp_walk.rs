@@ -43,6 +43,8 @@ use crate::zmp_params::ZmpParams;
 
 /// Most footsteps the preview horizon may span.
 const MAX_FUTURE: usize = 32;
+/// Time over which the compliance compensation ramps in after the init blend [s].
+const COMPLIANCE_RAMP: f64 = 0.5;
 /// Whole-body centre-of-mass corrections of the chest position per tick.
 const COM_ITERATIONS: usize = 2;
 
@@ -87,6 +89,9 @@ struct Core {
     com_in_chest: Vector3<f64>,
     /// The start-up gyro calibration, fed while standing.
     gyro: GyroCalibration,
+    /// How much of the compliance compensation is applied [0, 1]: it ramps in over [`COMPLIANCE_RAMP`] after
+    /// the init blend (which has none), so the goals do not jump when the blend ends.
+    compliance_in: f64,
     clock: f64,
     steps: u64,
 }
@@ -284,6 +289,7 @@ impl ZmpWalk {
                 q_ik: [0.0; NUM_JOINTS],
                 com_in_chest: Vector3::zeros(),
                 gyro: GyroCalibration::default(),
+                compliance_in: 1.0,
                 clock: 0.0,
                 steps: 0,
             },
@@ -396,6 +402,7 @@ impl ZmpWalk {
     pub fn new_state_from(&self, q: &[f64; NUM_JOINTS]) -> ZmpState {
         let mut s = self.new_state();
         s.core.blend = Some(InitBlend::new(q, &self.ready));
+        s.core.compliance_in = 0.0;
         s
     }
 
@@ -783,6 +790,7 @@ impl ZmpWalk {
             c.com_in_chest = self.body.com_in_chest(&q, &mut state.frames)?;
         }
         let mut offsets = [0.0; NUM_JOINTS];
+        c.compliance_in = (c.compliance_in + dt / COMPLIANCE_RAMP).min(1.0);
         if self.params.compliance.gain > 0.0 {
             let ss_side = match support {
                 Support::Right => Some(Side::Right),
@@ -798,6 +806,7 @@ impl ZmpWalk {
                 ss_side,
                 (zmp.x, zmp.y),
                 acc,
+                c.compliance_in,
                 &mut offsets,
             )?;
         }
@@ -846,6 +855,7 @@ impl ZmpWalk {
         single: Option<Side>,
         zmp: (f64, f64),
         acc: (f64, f64),
+        compliance_in: f64,
         offsets: &mut [f64; NUM_JOINTS],
     ) -> Result<(), MotionError> {
         const G: f64 = 9.80665;
@@ -890,7 +900,7 @@ impl ZmpWalk {
         let down = chest_from_odom.rotation * Vector3::new(0.0, 0.0, -1.0);
         let tau = self.body.leg_load_torques(q, frames, &down, &grf)?;
         let k = self.params.compliance.stiffness();
-        let gain = self.params.compliance.gain;
+        let gain = self.params.compliance.gain * compliance_in;
         for side in [Side::Right, Side::Left] {
             let s = side as usize;
             for (m, &j) in self.body.leg_joints(side).iter().enumerate() {

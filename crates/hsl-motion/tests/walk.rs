@@ -819,3 +819,52 @@ fn darwin_mirrored_command_gives_the_mirrored_gait_half_a_period_later() {
         assert!(differ > 0.05, "{differ}");
     }
 }
+
+/// The ZMP walk's compliance compensation ramps in after the init blend: the goals do not jump when the
+/// blend ends, and the compensation then reaches its full size.
+#[test]
+fn zmp_compliance_ramps_in_after_the_init_blend() {
+    let w = Walker::builtin(Gait::Zmp).unwrap();
+    let Walker::Zmp(z) = &w else { unreachable!() };
+    let mut s = w.new_state_from(&[0.0; NUM_JOINTS]);
+    let mut out = MotionOutput::default();
+    let leg: Vec<usize> = [Side::Right, Side::Left]
+        .iter()
+        .flat_map(|&side| *body(&w).leg_joints(side))
+        .collect();
+    let mut prev: Option<[f64; NUM_JOINTS]> = None;
+    let (mut blend_end, mut largest_step) = (None, 0.0f64);
+    for k in 0..(6.0 / DT) as usize {
+        let WalkerState::Zmp(zs) = &s else {
+            unreachable!()
+        };
+        let blending = zs.is_blending();
+        tick(&w, &mut s, WalkCommand::stop(), None, &mut out);
+        if !blending && blend_end.is_none() {
+            blend_end = Some(k);
+        }
+        if let (Some(e), Some(p)) = (blend_end, prev)
+            && k < e + 20
+        {
+            for &j in &leg {
+                largest_step = largest_step.max((out.goals[j] - p[j]).abs());
+            }
+        }
+        prev = Some(out.goals);
+    }
+    assert!(blend_end.is_some(), "the blend never ended");
+    // after the ramp: the full compensation, standing on both feet
+    let full = leg
+        .iter()
+        .map(|&j| out.joint_offsets[j].abs())
+        .fold(0.0, f64::max);
+    assert!(z.params().compliance.gain > 0.0);
+    assert!(
+        full > 0.01,
+        "compensation {full} rad: too small to test the ramp"
+    );
+    assert!(
+        largest_step < 0.25 * full,
+        "a leg goal stepped {largest_step} rad in a tick as the blend ended (full compensation {full} rad)"
+    );
+}
