@@ -45,12 +45,21 @@ impl ServoBank {
         Ok(ServoBank { servos })
     }
 
-    /// Advances every servo to time `t` [s] with the joint states at `t`, and writes the drives
-    /// for the coming physics step. The servo runs its firmware ticks at its own rate.
-    pub(crate) fn update(&mut self, t: f64, states: &[JointState], drives: &mut [JointDrive]) {
+    /// Advances every servo to time `t` [s] with the joint states at `t` (`state(i)` of joint `i`,
+    /// read only for servo-driven joints), and writes the drives for the coming physics step. The
+    /// servo runs its firmware ticks at its own rate.
+    pub(crate) fn update(
+        &mut self,
+        t: f64,
+        state: impl Fn(usize) -> JointState,
+        drives: &mut [JointDrive],
+    ) {
         for (i, s) in self.servos.iter_mut().enumerate() {
             if let Some(s) = s {
-                let out = s.update(t, states[i].position, states[i].velocity);
+                let JointState {
+                    position, velocity, ..
+                } = state(i);
+                let out = s.update(t, position, velocity);
                 drives[i] = JointDrive {
                     torque: out.torque,
                     damping: out.damping,

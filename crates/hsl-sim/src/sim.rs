@@ -299,10 +299,12 @@ impl Sim {
             // The servos advance to the start of this substep (their firmware ticks at its
             // own rate, the PWM is held in between) and give the torque law over the substep.
             let t = self.time + self.substep as f64 * h;
-            let states: Vec<JointState> = (0..self.drives.len())
-                .map(|i| joint_state_of(&self.world, &self.model, i, 0.0))
-                .collect();
-            self.servos.update(t, &states, &mut self.drives);
+            let (world, model) = (&self.world, &self.model);
+            self.servos.update(
+                t,
+                |i| joint_state_of(world, model, i, 0.0),
+                &mut self.drives,
+            );
             self.apply_drives();
             crate::wrench::apply(&mut self.world, &self.wrenches, self.steps, self.substep, h);
             if let (Some(b), Some(opts)) = (&self.world.ball, &self.model.options.scene.ball) {
@@ -421,35 +423,31 @@ impl Sim {
             return;
         };
         let qd = mb.generalized_velocity();
-        let mut vels = Vec::with_capacity(w.bodies.len());
         for &b in &w.bodies {
             let Some(link) = w.physics.multibody_joints.rigid_body_link(b) else {
-                vels.push(None);
                 continue;
             };
             let jac = mb.body_jacobian(link.id);
             if jac.ncols() != qd.len() {
-                vels.push(None);
                 continue;
             }
-            let v = jac * qd;
-            vels.push(Some((
-                Vector::new(v[0], v[1], v[2]),
-                Vector::new(v[3], v[4], v[5]),
-            )));
-        }
-        for (&b, v) in w.bodies.iter().zip(vels) {
-            if let Some((lin, ang)) = v {
-                let rb = &mut w.physics.bodies[b];
-                if rb.is_dynamic() {
-                    rb.set_vels(
-                        RigidBodyVelocity {
-                            linvel: lin,
-                            angvel: ang,
-                        },
-                        false,
-                    );
+            // `jac * qd` without a vector per body: nalgebra's matrix-vector product column by
+            // column, the first column's products then the others added in order (the same bits).
+            let mut v = [0.0; 6];
+            for (j, (col, &qdj)) in jac.column_iter().zip(qd.iter()).enumerate() {
+                for (vi, &c) in v.iter_mut().zip(col.iter()) {
+                    *vi = if j == 0 { c * qdj } else { c * qdj + *vi };
                 }
+            }
+            let rb = &mut w.physics.bodies[b];
+            if rb.is_dynamic() {
+                rb.set_vels(
+                    RigidBodyVelocity {
+                        linvel: Vector::new(v[0], v[1], v[2]),
+                        angvel: Vector::new(v[3], v[4], v[5]),
+                    },
+                    false,
+                );
             }
         }
     }
@@ -1228,7 +1226,7 @@ impl Sim {
     /// joints are ignored). Atomic: a slice of the wrong length ([`SimError::WrongLength`]) or
     /// one goal the servo refuses (NaN, beyond its tick range) changes no goal at all.
     pub fn set_goals_rad(&mut self, q: &[f64]) -> Result<(), SimError> {
-        self.set_goals_with("goal positions [rad]", q, |s, &qi| s.set_goal_rad(qi))
+        self.set_goals_with("goal positions [rad]", q, |s, &qi| s.goal_ticks_for_rad(qi))
     }
 
     /// Sets the goal of every servo-driven joint in ticks (0..=4095), model order (the entries of
@@ -1236,17 +1234,18 @@ impl Sim {
     /// or one goal out of range changes no goal at all.
     pub fn set_goals_ticks(&mut self, ticks: &[i64]) -> Result<(), SimError> {
         self.set_goals_with("goal positions [ticks]", ticks, |s, &t| {
-            s.registers_mut().set_goal_position(t)
+            s.check_goal_ticks(t).map(|()| t)
         })
     }
 
-    /// One goal per joint written by `write`, all or none: each is written to a copy of its servo
-    /// first, and the copies replace the servos only once every one has taken its goal.
+    /// One goal per joint, all or none: `ticks` gives each servo's goal-position register value
+    /// [ticks] for its goal, or the error its write would return (changing nothing), and the
+    /// registers are written only once every goal has passed. No copy of a servo, no allocation.
     fn set_goals_with<T>(
         &mut self,
         what: &'static str,
         goals: &[T],
-        write: impl Fn(&mut Servo, &T) -> Result<(), crate::ServoError>,
+        ticks: impl Fn(&Servo, &T) -> Result<i64, crate::ServoError>,
     ) -> Result<(), SimError> {
         let n = self.model.num_joints();
         if goals.len() != n {
@@ -1256,16 +1255,16 @@ impl Sim {
                 found: goals.len(),
             });
         }
-        let mut staged = Vec::with_capacity(n);
         for (i, g) in goals.iter().enumerate() {
             if let Some(s) = self.servo(i) {
-                let mut s = s.clone();
-                write(&mut s, g)?;
-                staged.push((i, s));
+                ticks(s, g)?;
             }
         }
-        for (i, s) in staged {
-            self.servos.servos[i] = Some(s);
+        for (i, g) in goals.iter().enumerate() {
+            if let Some(s) = self.servos.servos[i].as_mut() {
+                let t = ticks(s, g)?;
+                s.registers_mut().set_goal_position(t)?;
+            }
         }
         Ok(())
     }
