@@ -25,8 +25,16 @@
 //! # Buffers and allocation
 //! Every batched argument and output is one flat row-major slice of `len() × width` entries (width
 //! 20 joints for the MRL-HSL, see each method), in the model's joint order. Reads and goal writes
-//! allocate nothing. [`SimBatch::step`] spawns `threads − 1` scoped threads per call (the calling
-//! thread takes the first chunk), so many steps per call (`step(k)`) amortise that cost.
+//! allocate nothing.
+//!
+//! # Threads
+//! [`SimBatch::step`] runs on `threads − 1` persistent worker threads and the calling thread
+//! (which takes the first chunk). The workers start at the first step on more than one thread,
+//! wait on a channel between calls (a call costs a message and a wake-up per worker, not a thread
+//! start), restart only when [`SimBatch::set_threads`] changes their number, and are stopped and
+//! joined when the batch is dropped. A panic while stepping an env (a bug: the engine's own panics
+//! are [`SimError::EngineFailure`]) stops that env's chunk and is re-raised on the calling thread,
+//! after every other chunk has finished, with a message naming the env.
 //!
 //! # Errors
 //! Errors of one simulation are [`SimError::InEnv`], naming the env index. Goal writes are atomic: a
@@ -36,6 +44,7 @@
 
 use std::sync::Arc;
 
+use crate::step_pool::{self, StepPool};
 use crate::{Model, Sim, SimError};
 
 /// Values per env of [`SimBatch::read_imu`]: specific force (3) [m/s²], angular velocity (3) [rad/s].
@@ -50,6 +59,8 @@ pub struct SimBatch {
     model: Arc<Model>,
     sims: Vec<Sim>,
     threads: usize,
+    /// The worker threads, started at the first step on more than one thread.
+    pool: Option<StepPool>,
 }
 
 /// The seed of env `index` of a batch made with `seed`: `seed + index` (wrapping).
@@ -79,13 +90,16 @@ impl Counts<'_> {
 }
 
 /// Steps each sim of a chunk (envs `first..`) its count; the first error, as the error of its env.
+/// A panic (outside the engine, whose panics [`Sim::step`] returns as errors) stops the chunk and
+/// unwinds with a message naming its env.
 fn step_chunk(first: usize, sims: &mut [Sim], counts: Counts<'_>) -> Option<SimError> {
     let mut err = None;
     for (j, s) in sims.iter_mut().enumerate() {
-        if let Err(e) = s.step(counts.of(first + j))
-            && err.is_none()
-        {
-            err = Some(e.in_env(first + j));
+        let k = counts.of(first + j);
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| s.step(k))) {
+            Ok(Err(e)) if err.is_none() => err = Some(e.in_env(first + j)),
+            Ok(_) => {}
+            Err(payload) => step_pool::resume_env_panic(first + j, payload),
         }
     }
     err
@@ -110,6 +124,7 @@ impl SimBatch {
             model,
             sims,
             threads: default_threads(),
+            pool: None,
         })
     }
 
@@ -137,6 +152,7 @@ impl SimBatch {
             model,
             sims,
             threads: default_threads(),
+            pool: None,
         })
     }
 
@@ -169,6 +185,10 @@ impl SimBatch {
                 value: 0.0,
                 reason: "at least 1 thread",
             });
+        }
+        if threads != self.threads {
+            // Stops the workers (joined); the next step starts as many as it needs.
+            self.pool = None;
         }
         self.threads = threads;
         Ok(())
@@ -229,25 +249,27 @@ impl SimBatch {
         let n = self.sims.len();
         let threads = self.threads.clamp(1, n.max(1));
         let chunk = n.div_ceil(threads);
-        let err = if threads == 1 {
+        // Chunks after the first, one per worker (e.g. 3 envs on 4 threads: 3 chunks of 1).
+        let workers = n.div_ceil(chunk) - 1;
+        let err = if workers == 0 {
             step_chunk(0, &mut self.sims, counts)
         } else {
-            std::thread::scope(|sc| {
-                let mut chunks = self.sims.chunks_mut(chunk);
-                let head = chunks.next().unwrap_or_default();
-                let handles: Vec<_> = chunks
-                    .enumerate()
-                    .map(|(c, sims)| sc.spawn(move || step_chunk((c + 1) * chunk, sims, counts)))
-                    .collect();
-                let mut err = step_chunk(0, head, counts);
-                for h in handles {
-                    let e = h.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
-                    if err.is_none() {
-                        err = e;
-                    }
+            if self.pool.as_ref().is_none_or(|p| p.workers() < workers) {
+                // Stop the old workers before starting more.
+                self.pool = None;
+                self.pool = Some(StepPool::new(workers)?);
+            }
+            let pool = self.pool.as_ref().expect("started above");
+            let step = move |first: usize, sims: &mut [Sim]| step_chunk(first, sims, counts);
+            let mut err = None;
+            for out in pool.run(&mut self.sims, chunk, &step) {
+                match out {
+                    Ok(e) => err = err.or(e),
+                    // The lowest chunk's panic (its message names the env), after every chunk ended.
+                    Err(payload) => std::panic::resume_unwind(payload),
                 }
-                err
-            })
+            }
+            err
         };
         err.map_or(Ok(()), Err)
     }

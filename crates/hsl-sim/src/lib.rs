@@ -159,6 +159,7 @@ pub mod sensors;
 mod servo_bridge;
 pub mod sim;
 pub mod state;
+mod step_pool;
 pub mod stl;
 mod urdf;
 pub mod walk;
