@@ -1,6 +1,7 @@
 //! The per-step multibody dynamics of the vendored rapier (forward kinematics and body
 //! jacobians, the mass matrices and their tree factorizations, the generalized forces, the
-//! free-motion solve with its energy guard, constraint-row solves) allocate nothing once sized.
+//! free-motion solve with its energy guard, constraint-row solves) allocate nothing once sized;
+//! a whole `Sim::step` and rapier's pipeline step stay under a measured bound.
 //! Counted by a global allocator per thread, so that other tests running in parallel do not
 //! count.
 
@@ -94,4 +95,67 @@ fn nudge(n: usize, d: f64) -> [f64; 64] {
     let mut v = [0.0; 64];
     v[0] = d;
     v
+}
+
+/// The allocations of a whole `Sim::step` of the standing robot (rapier's pipeline, the servos,
+/// the sensors), per step, averaged over 200 steps after 50 of warm-up.
+fn sim_step_allocations(options: SimOptions) -> f64 {
+    let model = Model::builtin(options).unwrap();
+    let mut sim = hsl_sim::Sim::new(model, 0).unwrap();
+    sim.step(50).unwrap();
+    let before = allocations();
+    for _ in 0..200 {
+        sim.step(1).unwrap();
+    }
+    (allocations() - before) as f64 / 200.0
+}
+
+/// The allocations of rapier's `PhysicsPipeline::step` alone on the same robot (no servos: it
+/// falls limp, with contacts), per step, averaged like [`sim_step_allocations`].
+fn pipeline_step_allocations() -> f64 {
+    let model = Model::builtin(SimOptions::default()).unwrap();
+    let mut world = World::new(&model);
+    let mut step = || {
+        let w = &mut world.physics;
+        w.physics_pipeline.step(
+            w.gravity,
+            &w.integration_parameters,
+            &mut w.islands,
+            &mut w.broad_phase,
+            &mut w.narrow_phase,
+            &mut w.bodies,
+            &mut w.colliders,
+            &mut w.impulse_joints,
+            &mut w.multibody_joints,
+            &mut w.soft_bodies,
+            &mut w.ccd_solver,
+            &(),
+            &(),
+        );
+    };
+    for _ in 0..50 {
+        step();
+    }
+    let before = allocations();
+    for _ in 0..200 {
+        step();
+    }
+    (allocations() - before) as f64 / 200.0
+}
+
+/// Not zero yet (measured: 14.0 per `Sim::step`, 6.05 of them in rapier's pipeline, the rest in
+/// hsl's step, among them the feet's contact lists and FSR inputs, rebuilt every step): a bound
+/// that fails when a
+/// change adds an allocation to the step, e.g. the two vectors per step (joint states, body
+/// velocities) that `Sim::step` had before (16.0 per step then).
+#[test]
+fn sim_step_allocations_stay_bounded() {
+    let a = sim_step_allocations(SimOptions::default());
+    let p = pipeline_step_allocations();
+    eprintln!("allocations per Sim::step: {a}, per rapier pipeline step: {p}");
+    assert!(a < 15.0, "{a} allocations per Sim::step (14.0 measured)");
+    assert!(
+        p < 7.0,
+        "{p} allocations per rapier pipeline step (6.05 measured)"
+    );
 }
