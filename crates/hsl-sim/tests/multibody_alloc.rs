@@ -145,9 +145,8 @@ fn pipeline_step_allocations() -> f64 {
 
 /// Not zero yet (measured: 14.0 per `Sim::step`, 6.05 of them in rapier's pipeline, the rest in
 /// hsl's step, among them the feet's contact lists and FSR inputs, rebuilt every step): a bound
-/// that fails when a
-/// change adds an allocation to the step, e.g. the two vectors per step (joint states, body
-/// velocities) that `Sim::step` had before (16.0 per step then).
+/// that fails when a change adds an allocation to the step, e.g. the two vectors per step (joint
+/// states, body velocities) that `Sim::step` had before (16.0 per step then).
 #[test]
 fn sim_step_allocations_stay_bounded() {
     let a = sim_step_allocations(SimOptions::default());
