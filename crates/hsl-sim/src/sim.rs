@@ -311,22 +311,7 @@ impl Sim {
                 let ground = self.world.floor;
                 crate::ball::apply_rolling_resistance(&mut self.world.physics, b, ground, opts, h);
             }
-            let w = &mut self.world.physics;
-            w.physics_pipeline.step(
-                w.gravity,
-                &w.integration_parameters,
-                &mut w.islands,
-                &mut w.broad_phase,
-                &mut w.narrow_phase,
-                &mut w.bodies,
-                &mut w.colliders,
-                &mut w.impulse_joints,
-                &mut w.multibody_joints,
-                &mut w.soft_bodies,
-                &mut w.ccd_solver,
-                &(),
-                &(),
-            );
+            self.world.step_pipeline();
             self.substep += 1;
             self.sync_body_velocities();
             self.check_divergence(t + h)?;

@@ -115,24 +115,7 @@ fn sim_step_allocations(options: SimOptions) -> f64 {
 fn pipeline_step_allocations() -> f64 {
     let model = Model::builtin(SimOptions::default()).unwrap();
     let mut world = World::new(&model);
-    let mut step = || {
-        let w = &mut world.physics;
-        w.physics_pipeline.step(
-            w.gravity,
-            &w.integration_parameters,
-            &mut w.islands,
-            &mut w.broad_phase,
-            &mut w.narrow_phase,
-            &mut w.bodies,
-            &mut w.colliders,
-            &mut w.impulse_joints,
-            &mut w.multibody_joints,
-            &mut w.soft_bodies,
-            &mut w.ccd_solver,
-            &(),
-            &(),
-        );
-    };
+    let mut step = || world.step_pipeline();
     for _ in 0..50 {
         step();
     }
