@@ -400,6 +400,9 @@ def test_ctrl_c_interrupts_a_long_step_and_keeps_the_steps_done():
     import time
 
     sim = hsl.Sim(noise=False)
+    # Python's own SIGINT handler, whatever this process inherited: a shell starting the suite as a
+    # background job (`cmd &` without job control) leaves SIGINT ignored, and Python then installs none.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     t0 = time.monotonic()
     timer.start()
@@ -408,6 +411,7 @@ def test_ctrl_c_interrupts_a_long_step_and_keeps_the_steps_done():
             sim.step(10**12)
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     # A functional bound, not a timing one: without the signal checks the call would run for years.
     assert time.monotonic() - t0 < 60
     done = sim.step_count
