@@ -116,8 +116,9 @@ pub struct BodyModel {
     /// The ankle centre (intersection of the ankle axes) in the sole frame, per side [m].
     ankle_in_sole: [Vector3<f64>; 2],
     masses: Vec<MassPoint>,
-    /// Per mass point, the leg link it is on: (side as usize, position in the leg chain, 0 = hip yaw's child).
-    leg_mass: Vec<Option<(usize, usize)>>,
+    /// Per leg (index [`Side`] as usize), its mass points in [`BodyModel::masses`] order: (index into
+    /// `masses`, position of the link in the leg chain, 0 = hip yaw's child).
+    leg_masses: [Vec<(usize, usize)>; 2],
     total_mass: f64,
     soles: [SoleRect; 2],
     gyro: GyroLayout,
@@ -318,20 +319,21 @@ impl BodyModel {
             .map_err(|_| robot_err("<kinematics>", "a head chain without 2 joints"))?;
         let leg_joints = [leg(Side::Right)?, leg(Side::Left)?];
         // frame `id` (1..=20) of forward_all is the child link of the joint with servo ID `id`
-        let leg_mass = masses
-            .iter()
-            .map(|p| {
-                (0..2).find_map(|s| {
+        let leg_masses = [0, 1].map(|s: usize| {
+            masses
+                .iter()
+                .enumerate()
+                .filter_map(|(i, p)| {
                     leg_joints[s]
                         .iter()
                         .position(|&j| j + 1 == p.frame)
-                        .map(|m| (s, m))
+                        .map(|m| (i, m))
                 })
-            })
-            .collect();
+                .collect()
+        });
         Ok(BodyModel {
             leg_joints,
-            leg_mass,
+            leg_masses,
             arm_joints: [arm(Side::Right)?, arm(Side::Left)?],
             head_joints: head,
             limits: kin.joint_limits(),
@@ -477,11 +479,9 @@ impl BodyModel {
                 let axis = f.rotation.matrix().column(2) * chain.joints()[k].sign;
                 let (force, at) = &grf[s];
                 let mut moment = (at - o).cross(force);
-                for (p, on) in self.masses.iter().zip(&self.leg_mass) {
-                    if let Some((ps, m)) = *on
-                        && ps == s
-                        && m >= k
-                    {
+                for &(i, m) in &self.leg_masses[s] {
+                    if m >= k {
+                        let p = &self.masses[i];
                         let c = (frames[p.frame] * Point3::from(p.com)).coords;
                         moment += (c - o).cross(&(down * (p.mass * G)));
                     }
@@ -692,11 +692,10 @@ mod tests {
             let frames = b.kin().forward_all_vec(q).unwrap();
             let p = points(q);
             let mut w = forces[0].dot(&p[0]) + forces[1].dot(&p[1]);
-            for (m, on) in b.masses.iter().zip(&b.leg_mass) {
-                if on.is_some() {
-                    let c = (frames[m.frame] * Point3::from(m.com)).coords;
-                    w += (down * (m.mass * 9.80665)).dot(&c);
-                }
+            for &(i, _) in b.leg_masses.iter().flatten() {
+                let m = &b.masses[i];
+                let c = (frames[m.frame] * Point3::from(m.com)).coords;
+                w += (down * (m.mass * 9.80665)).dot(&c);
             }
             w
         };
