@@ -16,6 +16,8 @@ fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r requirements-test.txt
 # Rust tests that decode recordings call python3: make it the venv's.
 export PATH="$PWD/.venv/bin:$PATH"
+# A one-shot build gains nothing from incremental state, which was a third of target/debug here (6.5 of 19 GB).
+export CARGO_INCREMENTAL=0
 
 step "cargo fmt --check"
 cargo fmt --all --check

@@ -29,10 +29,8 @@ enum Transport {
 }
 
 fn squat_with_the_c_client(transport: Transport) {
-    let dir = std::env::temp_dir().join(format!(
-        "hsl-sim-bus-c-{transport:?}-{}",
-        std::process::id()
-    ));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("hsl-sim-bus-c-{transport:?}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let exe = dir.join("darwin_squat");

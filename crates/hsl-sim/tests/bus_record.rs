@@ -63,7 +63,7 @@ fn decode(path: &PathBuf) -> Vec<(String, u8, Vec<u8>, u64)> {
 
 #[test]
 fn the_recording_holds_every_packet_received_and_sent_in_order() {
-    let dir = std::env::temp_dir().join(format!("hsl-sim-bus-record-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("hsl-sim-bus-record");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("bus.mcap");

@@ -14,7 +14,7 @@ use hsl_dxl::{Access, Device, Model, NoBackend, Protocol, Range};
 const CLIENT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/bus_sdk/sdk_client.py");
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hsl-bus-{name}-{}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("hsl-bus-{name}"));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d

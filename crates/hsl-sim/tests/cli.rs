@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 const BIN: &str = env!("CARGO_BIN_EXE_hsl-sim");
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hsl-sim-cli-{}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("hsl-sim-cli");
     std::fs::create_dir_all(&d).unwrap();
     let p = d.join(name);
     let _ = std::fs::remove_file(&p);

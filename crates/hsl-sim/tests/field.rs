@@ -442,7 +442,7 @@ fn the_scene_draws_the_field_lines_goals_and_ball_and_the_recording_has_the_ball
     assert_eq!(get("ball").frame_id, "ball");
     assert!(!scene.iter().any(|e| e.id == "floor"));
 
-    let dir = std::env::temp_dir().join(format!("hsl-field-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("hsl-field");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("ball.mcap");
     let mut sim = Sim::new(model, 0).unwrap();

@@ -30,7 +30,7 @@ fn load(text: &str) -> Result<RobotDescription, SimError> {
 }
 
 fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hsl-sim-{tag}-{}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("hsl-sim-{tag}"));
     std::fs::create_dir_all(&d).unwrap();
     d
 }

@@ -14,7 +14,7 @@ use hsl_sim::{Model, Sim, SimOptions};
 
 /// A fresh folder under the system temp dir for one test.
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hsl-sim-{name}-{}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("hsl-sim-{name}"));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d

@@ -169,7 +169,7 @@ fn a_seed_gives_one_summary() {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hsl-sim-walk-{}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("hsl-sim-walk");
     std::fs::create_dir_all(&d).unwrap();
     d.join(name)
 }
