@@ -1116,7 +1116,8 @@ _U64 = npt.NDArray[np.uint64]
 
 class VecSim:
     """``n`` independent simulations of the built-in robot in one process (``hsl_sim::SimBatch``),
-    stepped across OS threads with the GIL released. All envs share one immutable model.
+    stepped across OS threads with the GIL released. All envs share one immutable model, or (built by
+    :meth:`from_sims` / :meth:`set_sim`) each has its own model of one layout: e.g. randomized masses.
 
     Env ``i`` is seeded ``seed + i``; its trajectory depends only on its seed and its inputs, never on
     ``threads`` or on the other envs: env ``i`` equals a ``Sim(seed=seed + i)`` given the same goals,
@@ -1143,6 +1144,14 @@ class VecSim:
         """``n`` >= 1 envs; ``threads`` OS threads for ``step`` (default: every core); ``dt``,
         ``noise``, ``fixed_base`` and the scene (``field``, ``goals``, ``ball``, ``ball_size``) as in
         :class:`Sim`."""
+    @staticmethod
+    def from_sims(sims: Sequence[Sim], threads: Optional[int] = None) -> "VecSim":
+        """A VecSim of copies of ``sims`` (full states): env ``i`` continues ``sims[i]`` bit for bit. Their
+        models may differ (randomized masses, friction: ``Sim.from_urdf`` of other files) but not in their
+        joints, feet, IMU, ball or time step (:class:`StateMismatchError` naming the env and the difference)."""
+    def set_sim(self, i: int, sim: Sim) -> None:
+        """Replaces env ``i`` by a copy of ``sim`` (state, seed, model of the same layout as in
+        :meth:`from_sims`); nothing changes on an error."""
     @property
     def has_ball(self) -> bool:
         """Whether the envs have a ball."""
@@ -1207,6 +1216,11 @@ class VecSim:
         """(n, num_joints) joint torques the servos applied over the last step [N m]."""
     def encoder_ticks(self) -> _I32:
         """(n, num_joints) present-position registers [ticks]."""
+    def encoder_q(self) -> _F64:
+        """(n, num_joints) what the encoders read [rad] (``Sim.encoder_q``)."""
+    def imu_raw(self) -> _I32:
+        """(n, 6) CM730 counts (10 bit, 512 = 0): accelerometer then gyro (``Sim.imu_accel_raw``,
+        ``Sim.imu_gyro_raw``)."""
     def imu(self) -> _F64:
         """(n, 6) CM730 specific force [m/s^2] then angular velocity [rad/s], imu frame, with noise."""
     def fsr(self) -> _F64:
@@ -1222,7 +1236,5 @@ class VecSim:
     def set_state(self, i: int, state: bytes) -> None:
         """Restores env ``i`` from ``Sim.state()`` bytes of the same model."""
 
-def _vecsim_from_pickle(
-    dt: Optional[float], noise: bool, fixed_base: bool, threads: int, states: List[bytes]
-) -> VecSim:
+def _vecsim_from_pickle(sims: List[Sim], threads: int) -> VecSim:
     """Unpickles a :class:`VecSim` (its ``__reduce__``)."""

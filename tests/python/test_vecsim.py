@@ -251,3 +251,49 @@ def test_envs_on_the_field_with_a_ball_equal_lone_sims_and_pickle():
         hsl.VecSim(1, goals=True)
     with pytest.raises(hsl.ArgumentError, match="i"):
         v.set_ball(2, (0.0, 0.0))
+
+
+def test_envs_of_other_models_from_sims_set_sim_raw_reads_and_pickle(tmp_path):
+    """VecSim.from_sims: envs of models that differ in mass and friction (hsl/Walk-v0's randomized robot files)
+    step on their own model, equal to the lone Sims bit for bit; set_sim swaps one; another layout is refused."""
+    from hsl.envs.walk import _count_inertials, robot_files
+
+    k = _count_inertials()
+    urdf, config = robot_files(tmp_path, np.full(k, 1.25), 1.4)
+    heavy = hsl.Sim.from_urdf(urdf, config=config, seed=8)
+    sims = [hsl.Sim(seed=7), heavy, hsl.Sim(seed=9)]
+    lone = [pickle.loads(pickle.dumps(s)) for s in sims]
+    v = hsl.VecSim.from_sims(sims, threads=2)
+    assert list(v.seeds) == [7, 8, 9]
+    g = _goals(3, 2)
+    v.set_goals(g)
+    v.step(200)
+    for i, s in enumerate(lone):
+        s.set_goals(g[i])
+        s.step(200)
+        assert v.state(i) == s.state(), f"env {i}"
+        assert v.encoder_q()[i].tobytes() == s.encoder_q.tobytes()
+        assert v.imu_raw()[i].tolist() == list(s.imu_accel_raw) + list(s.imu_gyro_raw)
+    # the heavier robot presses 25 % harder on its feet (its own model is stepped)
+    w = v.fsr().sum(axis=(1, 2))
+    assert 1.15 < w[1] / w[0] < 1.35, w
+    assert v.imu_raw().dtype == np.int32 and np.all((v.imu_raw() >= 0) & (v.imu_raw() < 1024))
+    # a copy and a pickle keep each env's own model
+    v2 = pickle.loads(pickle.dumps(v))
+    assert v2.sim(1).total_mass == pytest.approx(1.25 * hsl.Sim().total_mass, rel=1e-9)
+    v.step(20)
+    v2.step(20)
+    assert all(v.state(i) == v2.state(i) for i in range(3))
+    # set_sim: env 1 becomes a fresh nominal robot; other layouts are refused and change nothing
+    v.set_sim(1, hsl.Sim(seed=3))
+    assert v.times()[1] == 0.0 and v.seeds[1] == 3
+    before = v.state(2)
+    with pytest.raises(hsl.StateMismatchError, match="time step"):
+        v.set_sim(2, hsl.Sim(dt=0.002))
+    assert v.state(2) == before
+    with pytest.raises(hsl.StateMismatchError, match="env 1"):
+        hsl.VecSim.from_sims([hsl.Sim(), hsl.Sim(dt=0.002)])
+    with pytest.raises(hsl.ArgumentError, match="sims"):
+        hsl.VecSim.from_sims([])
+    with pytest.raises(hsl.ArgumentError, match="i"):
+        v.set_sim(3, hsl.Sim())

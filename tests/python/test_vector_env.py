@@ -1,5 +1,6 @@
-"""The vectorised hsl/Stand-v0 (gymnasium.make_vec, vector_entry_point) on hsl.VecSim: env i equals a single
-StandEnv seeded seed + i step for step, autoresets included, for 1 and 2 threads."""
+"""The vectorised hsl/Stand-v0 and hsl/Walk-v0 (gymnasium.make_vec, vector_entry_point) on hsl.VecSim: env i
+equals a single env seeded seed + i step for step, autoresets included, for 1 and 2 threads (for Walk-v0 each env
+its own randomized robot)."""
 
 import numpy as np
 import pytest
@@ -90,3 +91,89 @@ def test_bad_arguments():
         StandVectorEnv(num_envs=0)
     with pytest.raises(hsl.ArgumentError, match="seed"):
         env.reset(seed=[1, 2, 3])
+
+
+# hsl/Walk-v0 vectorised: 10 control steps per episode, so 24 steps cross two autoresets per env.
+WKW = dict(max_episode_seconds=0.4, settle_seconds=0.2)
+
+
+def test_walk_make_vec_builds_the_vector_env():
+    from hsl.envs.vector import WalkVectorEnv
+
+    env = gym.make_vec("hsl/Walk-v0", num_envs=2, vectorization_mode="vector_entry_point", max_episode_seconds=2.0)
+    u = env.unwrapped if hasattr(env, "unwrapped") else env
+    assert isinstance(u, WalkVectorEnv) and env.num_envs == 2
+    assert env.observation_space.shape == (2, 45) and env.action_space.shape == (2, 20)
+    assert env.single_observation_space == gym.make("hsl/Walk-v0").observation_space
+    obs, info = env.reset(seed=0, options={"command": (0.3, 0.0, 0.0)})
+    assert obs in env.observation_space and info["command"].shape == (2, 3)
+    # each env its own randomized robot
+    masses = [u.vsim.sim(i).total_mass for i in range(2)]
+    assert masses[0] != masses[1]
+    xy0 = u.vsim.base_pose()[:, :2].copy()
+    rewards = []
+    for _ in range(49):
+        obs, r, term, trunc, info = env.step(np.zeros((2, 20), dtype=np.float32))
+        assert not (term.any() or trunc.any())
+        rewards.append(r)
+    assert obs in env.observation_space
+    # The engines walk (zero residual): measured over seeds 0-3, in 1.96 s at 0.3 m/s, 0.435-0.519 m forward,
+    # 0.02-0.11 m sideways, mean reward 1.36-1.49 (of at most 2.5).
+    moved = u.vsim.base_pose()[:, :2] - xy0
+    assert np.all((0.35 < moved[:, 0]) & (moved[:, 0] < 0.65)) and np.all(np.abs(moved[:, 1]) < 0.2), moved
+    assert np.all(np.mean(rewards, axis=0) > 1.25), np.mean(rewards, axis=0)
+    env.close()
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_walk_env_i_equals_a_single_walk_env_seeded_seed_plus_i(threads):
+    from hsl.envs.vector import WalkVectorEnv
+
+    n, k, seed = 3, 24, 11
+    venv = WalkVectorEnv(num_envs=n, threads=threads, **WKW)
+    acts = np.random.default_rng(2).uniform(-0.3, 0.3, size=(k, n, 20)).astype(np.float32)
+    vobs, _ = venv.reset(seed=seed)
+    vs = [(vobs, None, None, None)]
+    for t in range(k):
+        o, r, te, tr, _ = venv.step(acts[t])
+        vs.append((o, r, te, tr))
+    resets = 0
+    for i in range(n):
+        env = gym.make("hsl/Walk-v0", **WKW).unwrapped
+        o, _ = env.reset(seed=seed + i)
+        assert o.tobytes() == vs[0][0][i].tobytes(), f"env {i} reset"
+        done = False
+        for t in range(k):
+            vo, vr, vte, vtr = vs[t + 1]
+            if done:
+                o, _ = env.reset()
+                r, te, tr = 0.0, False, False
+                resets += 1
+            else:
+                o, r, te, tr, _ = env.step(acts[t][i])
+            assert o.tobytes() == vo[i].tobytes(), f"env {i} step {t}"
+            assert (r, te, tr) == (vr[i], vte[i], vtr[i]), f"env {i} step {t}"
+            done = te or tr
+    assert resets == 2 * n
+    venv.close()
+
+
+def test_walk_vector_bad_arguments():
+    from hsl.envs.vector import WalkVectorEnv
+
+    env = WalkVectorEnv(num_envs=2, **WKW)
+    with pytest.raises(hsl.ArgumentError, match="reset"):
+        env.step(np.zeros((2, 20)))
+    env.reset(seed=0)
+    with pytest.raises(hsl.ArgumentError, match="actions"):
+        env.step(np.zeros((3, 20)))
+    with pytest.raises(hsl.ArgumentError, match="render_mode"):
+        WalkVectorEnv(num_envs=2, render_mode="rgb_array")
+    with pytest.raises(hsl.ArgumentError, match="num_envs"):
+        WalkVectorEnv(num_envs=0)
+    with pytest.raises(hsl.ArgumentError, match="threads"):
+        WalkVectorEnv(num_envs=2, threads=0)
+    with pytest.raises(hsl.ArgumentError, match="mass"):
+        WalkVectorEnv(num_envs=2, mass=2.0)
+    with pytest.raises(hsl.ArgumentError, match="command"):
+        env.reset(seed=0, options={"command": (0.1, 0.0)})

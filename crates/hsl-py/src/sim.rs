@@ -204,7 +204,7 @@ pub struct PySim {
     /// built-in robot slot = ID - 1 (the order of hsl.kin and docs/overview.md).
     order: Vec<usize>,
     /// How the model was made, to rebuild it when unpickling.
-    origin: Origin,
+    pub(crate) origin: Origin,
 }
 
 impl PySim {

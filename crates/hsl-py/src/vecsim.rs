@@ -1,5 +1,6 @@
-//! `hsl._hsl.VecSim` over `hsl_sim::SimBatch`: N simulations of one shared model, stepped across threads
-//! with the GIL released, batched numpy goals in and readings out.
+//! `hsl._hsl.VecSim` over `hsl_sim::SimBatch`: N simulations (of one shared model, or of models of one
+//! layout, e.g. randomised masses: `VecSim.from_sims`), stepped across threads with the GIL released,
+//! batched numpy goals in and readings out.
 //!
 //! Every per-joint axis is in Dynamixel ID order, like `Sim`'s arrays. Every array returned is a new
 //! numpy array (a copy). Input arrays of another float or integer dtype are converted to float64;
@@ -20,7 +21,8 @@ pub struct PyVecSim {
     batch: SimBatch,
     /// Model joint index of each array column: the joints sorted by Dynamixel ID.
     order: Vec<usize>,
-    origin: Origin,
+    /// How each env's model was made (for `sim(i)` and pickling).
+    origins: Vec<Origin>,
     /// Each env's seed of its last reset.
     seeds: Vec<u64>,
     /// Scratch buffers (model order), reused by every call.
@@ -174,7 +176,7 @@ impl PyVecSim {
         Ok(())
     }
 
-    fn from_batch(batch: SimBatch, origin: Origin) -> PyVecSim {
+    fn from_batch(batch: SimBatch, origins: Vec<Origin>) -> PyVecSim {
         let m = batch.model().clone();
         let mut order: Vec<usize> = (0..m.num_joints()).collect();
         order.sort_by_key(|&i| m.joint_params[i].id);
@@ -184,7 +186,7 @@ impl PyVecSim {
         PyVecSim {
             batch,
             order,
-            origin,
+            origins,
             seeds,
             buf: vec![0.0; n * nj],
             buf_ticks: vec![0; n * nj],
@@ -239,7 +241,52 @@ impl PyVecSim {
                 .set_threads(t as usize)
                 .map_err(|e| errors::sim_err(py, &e))?;
         }
-        Ok(PyVecSim::from_batch(batch, origin))
+        let origins = vec![origin; n as usize];
+        Ok(PyVecSim::from_batch(batch, origins))
+    }
+
+    /// A VecSim of copies of `sims` (their full states), env `i` a copy of `sims[i]`. Their models
+    /// may differ (e.g. randomised masses or friction, `Sim.from_urdf` of different files) but not
+    /// in their joints, feet, IMU, ball or time step (a `StateMismatchError` naming the env and the
+    /// difference). `threads` as in the constructor.
+    #[staticmethod]
+    #[pyo3(signature = (sims, threads=None))]
+    fn from_sims(
+        py: Python<'_>,
+        sims: Vec<PyRef<'_, PySim>>,
+        threads: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        if sims.is_empty() {
+            return Err(errors::arg_err(
+                "sims: an empty list (a VecSim has at least one env)",
+            ));
+        }
+        let origins = sims.iter().map(|s| s.origin.clone()).collect();
+        let inner = sims.iter().map(|s| s.sim.clone()).collect();
+        let mut batch = SimBatch::from_sims(inner).map_err(|e| errors::sim_err(py, &e))?;
+        if let Some(t) = threads {
+            let t = errors::u64_arg(t, "threads")?;
+            if t == 0 {
+                return Err(errors::arg_err("threads = 0: expected at least 1"));
+            }
+            batch
+                .set_threads(t as usize)
+                .map_err(|e| errors::sim_err(py, &e))?;
+        }
+        Ok(PyVecSim::from_batch(batch, origins))
+    }
+
+    /// Replaces env `i` by a copy of `sim` (its full state and seed): e.g. a new episode's robot with
+    /// other masses. `sim` must have the envs' layout (as in `from_sims`; a `StateMismatchError`
+    /// otherwise); nothing changes on an error.
+    fn set_sim(&mut self, py: Python<'_>, i: i64, sim: PyRef<'_, PySim>) -> PyResult<()> {
+        let i = env_arg(i, self.batch.len(), "i")?;
+        self.batch
+            .replace(i, sim.sim.clone())
+            .map_err(|e| errors::sim_err(py, &e))?;
+        self.origins[i] = sim.origin.clone();
+        self.seeds[i] = sim.sim.seed();
+        Ok(())
     }
 
     /// Number of envs.
@@ -495,6 +542,24 @@ impl PyVecSim {
         self.joints(py, SimBatch::read_joint_efforts)
     }
 
+    /// (n, num_joints) what the encoders read [rad]: the present-position registers as angles
+    /// (`Sim.encoder_q`; the true angle of a joint without servo) (copy).
+    fn encoder_q<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.joints(py, SimBatch::read_encoder_rad)
+    }
+
+    /// (n, 6) CM730 raw counts (10 bit, 512 = 0, board channel order): accelerometer (3) then gyro
+    /// (3), as `Sim.imu_accel_raw` and `Sim.imu_gyro_raw` (int32 copy; `MissingSensorError` without
+    /// an IMU).
+    fn imu_raw<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.need_imu(py, "imu_raw")?;
+        let mut v = vec![0i32; self.batch.len() * IMU_WIDTH];
+        self.batch
+            .read_imu_raw(&mut v)
+            .map_err(|e| errors::sim_err(py, &e))?;
+        shaped(py, v, &[self.batch.len(), IMU_WIDTH])
+    }
+
     /// (n, num_joints) encoder readings, the present-position registers [ticks] (int32 copy).
     fn encoder_ticks<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let (n, nj) = (self.batch.len(), self.nj());
@@ -581,7 +646,7 @@ impl PyVecSim {
         let i = env_arg(i, self.batch.len(), "i")?;
         Ok(PySim::wrap(
             self.batch.sims()[i].clone(),
-            self.origin.clone(),
+            self.origins[i].clone(),
         ))
     }
 
@@ -603,68 +668,32 @@ impl PyVecSim {
         Ok(())
     }
 
-    /// Pickling: the options and every env's state bytes; the unpickled VecSim continues bit for bit.
+    /// Pickling: every env as a pickled `Sim` (how its model was made and its state bytes) and the
+    /// thread count; the unpickled VecSim continues bit for bit.
     fn __reduce__<'py>(
         &self,
         py: Python<'py>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
         let f = py.import("hsl._hsl")?.getattr("_vecsim_from_pickle")?;
-        let states: Vec<Bound<'py, PyBytes>> = self
+        let sims = self
             .batch
             .sims()
             .iter()
-            .map(|s| PyBytes::new(py, &s.state().to_bytes()))
-            .collect();
-        let sc = &self.origin.scene;
-        let args = (
-            self.origin.dt,
-            self.origin.noise,
-            self.origin.fixed_base,
-            self.batch.threads(),
-            states,
-            sc.field,
-            sc.goals,
-            sc.ball.map(|b| b.to_vec()),
-            sc.ball_size,
-        )
-            .into_pyobject(py)?;
+            .zip(&self.origins)
+            .map(|(s, o)| Py::new(py, PySim::wrap(s.clone(), o.clone())))
+            .collect::<PyResult<Vec<_>>>()?;
+        let args = (sims, self.batch.threads()).into_pyobject(py)?;
         Ok((f, args))
     }
 }
 
-/// Unpickles a `VecSim` (its `__reduce__`).
+/// Unpickles a `VecSim` (its `__reduce__`): `VecSim.from_sims(sims, threads)`.
 #[pyfunction]
-#[pyo3(signature = (dt, noise, fixed_base, threads, states, field=false, goals=false, ball=None, ball_size=1))]
-#[allow(clippy::too_many_arguments)]
 pub fn _vecsim_from_pickle(
     py: Python<'_>,
-    dt: Option<f64>,
-    noise: bool,
-    fixed_base: bool,
+    sims: Vec<PyRef<'_, PySim>>,
     threads: usize,
-    states: Vec<Vec<u8>>,
-    field: bool,
-    goals: bool,
-    ball: Option<Vec<f64>>,
-    ball_size: u8,
 ) -> PyResult<PyVecSim> {
-    let origin = Origin {
-        urdf: None,
-        dt,
-        noise,
-        fixed_base,
-        scene: Scene::new(py, field, goals, ball, ball_size)?,
-    };
-    let model = origin.model(py)?;
-    let sims = states
-        .iter()
-        .enumerate()
-        .map(|(i, b)| hsl_sim::Sim::from_state_bytes(model.clone(), b).map_err(|e| e.in_env(i)))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| errors::sim_err(py, &e))?;
-    let mut batch = SimBatch::from_sims(sims).map_err(|e| errors::sim_err(py, &e))?;
-    batch
-        .set_threads(threads.max(1))
-        .map_err(|e| errors::sim_err(py, &e))?;
-    Ok(PyVecSim::from_batch(batch, origin))
+    let t = threads.max(1).into_pyobject(py)?;
+    PyVecSim::from_sims(py, sims, Some(t.as_any()))
 }

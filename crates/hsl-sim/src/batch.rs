@@ -68,6 +68,58 @@ pub fn env_seed(seed: u64, index: usize) -> u64 {
     seed.wrapping_add(index as u64)
 }
 
+/// `Ok` if a batch can hold sims of models `a` and `b` side by side: the same joints (names, IDs, order),
+/// feet, IMU and ball presence, and time step. Else [`SimError::StateMismatch`] naming the first
+/// difference. Masses, inertias, friction, servo parameters and the like may differ.
+fn same_layout(a: &Model, b: &Model) -> Result<(), SimError> {
+    if std::ptr::eq(a, b) {
+        return Ok(());
+    }
+    let differ = |theirs: String, ours: String| {
+        Err(SimError::StateMismatch(format!(
+            "its model has {theirs} where env 0's has {ours} (a batch's envs share joints, feet, IMU, ball and time step)"
+        )))
+    };
+    let (ja, jb) = (&a.description.joints, &b.description.joints);
+    if ja.len() != jb.len() {
+        return differ(format!("{} joints", jb.len()), format!("{}", ja.len()));
+    }
+    for (k, (x, y)) in ja.iter().zip(jb).enumerate() {
+        let (ia, ib) = (a.joint_params[k].id, b.joint_params[k].id);
+        if x.name != y.name || ia != ib {
+            return differ(
+                format!("`{}` (ID {ib}) as joint {k}", y.name),
+                format!("`{}` (ID {ia})", x.name),
+            );
+        }
+    }
+    let feet = |m: &Model| m.feet.iter().map(|f| f.name.clone()).collect::<Vec<_>>();
+    if feet(a) != feet(b) {
+        return differ(format!("feet {:?}", feet(b)), format!("{:?}", feet(a)));
+    }
+    let has = |x: bool| if x { "one" } else { "none" }.to_string();
+    if a.imu.is_some() != b.imu.is_some() {
+        return differ(
+            format!("IMU: {}", has(b.imu.is_some())),
+            has(a.imu.is_some()),
+        );
+    }
+    let (ba, bb) = (
+        a.options.scene.ball.is_some(),
+        b.options.scene.ball.is_some(),
+    );
+    if ba != bb {
+        return differ(format!("ball: {}", has(bb)), has(ba));
+    }
+    if a.options.dt != b.options.dt {
+        return differ(
+            format!("time step {} s", b.options.dt),
+            format!("{} s", a.options.dt),
+        );
+    }
+    Ok(())
+}
+
 /// The machine's available parallelism (1 if unknown).
 fn default_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -128,9 +180,11 @@ impl SimBatch {
         })
     }
 
-    /// A batch of existing simulations (e.g. restored states), in order. They must share one
-    /// `Arc<Model>` ([`SimError::InEnv`] of a [`SimError::StateMismatch`] for the first that does
-    /// not); an empty vector is [`SimError::InvalidParameter`].
+    /// A batch of existing simulations (e.g. restored states, or robots with randomised masses), in
+    /// order. Their models may differ in anything but what the batch's rows and step counts rely on:
+    /// the joints (names, Dynamixel IDs, order), the feet, whether there is an IMU and a ball, and the
+    /// time step ([`SimError::InEnv`] of a [`SimError::StateMismatch`] naming the difference, for the
+    /// first env that differs from env 0). An empty vector is [`SimError::InvalidParameter`].
     pub fn from_sims(sims: Vec<Sim>) -> Result<Self, SimError> {
         let Some(first) = sims.first() else {
             return Err(SimError::InvalidParameter {
@@ -141,12 +195,7 @@ impl SimBatch {
         };
         let model = first.model().clone();
         for (i, s) in sims.iter().enumerate() {
-            if !Arc::ptr_eq(s.model(), &model) {
-                return Err(SimError::StateMismatch(
-                    "a simulation of another model than env 0's (share one Arc<Model>)".into(),
-                )
-                .in_env(i));
-            }
+            same_layout(&model, s.model()).map_err(|e| e.in_env(i))?;
         }
         Ok(SimBatch {
             model,
@@ -154,6 +203,26 @@ impl SimBatch {
             threads: default_threads(),
             pool: None,
         })
+    }
+
+    /// Puts `sim` in the place of env `i` and returns the env it replaces: e.g. a new episode's robot
+    /// with other masses. `sim` must have env 0's layout (as in [`SimBatch::from_sims`]; env 0 itself
+    /// may be replaced by any sim of its layout); on an error nothing changes.
+    pub fn replace(&mut self, i: usize, sim: Sim) -> Result<Sim, SimError> {
+        let len = self.len();
+        if i >= len {
+            return Err(SimError::EnvIndex {
+                what: "replace index",
+                index: i,
+                len,
+            });
+        }
+        same_layout(&self.model, sim.model()).map_err(|e| e.in_env(i))?;
+        let old = std::mem::replace(&mut self.sims[i], sim);
+        if i == 0 {
+            self.model = self.sims[0].model().clone();
+        }
+        Ok(old)
     }
 
     /// Number of simulations (envs).
@@ -166,7 +235,8 @@ impl SimBatch {
         self.sims.is_empty()
     }
 
-    /// The shared model.
+    /// Env 0's model: the one every env shares when the batch was made by [`SimBatch::new`], and the
+    /// layout (joints, feet, time step) of every env's model otherwise.
     pub fn model(&self) -> &Arc<Model> {
         &self.model
     }
@@ -390,6 +460,31 @@ impl SimBatch {
             for (j, x) in r.iter_mut().enumerate() {
                 *x = s.encoder_tick(j);
             }
+        })
+    }
+
+    /// What each joint's encoder reads [rad] (the present position register as an angle, quantised to
+    /// ticks; the true angle for a joint without servo) into `out`, (len, num_joints).
+    pub fn read_encoder_rad(&self, out: &mut [f64]) -> Result<(), SimError> {
+        self.fill("encoder angles", out, self.model.num_joints(), |s, r| {
+            for (j, x) in r.iter_mut().enumerate() {
+                *x = s
+                    .servo(j)
+                    .map_or(s.joint_state(j).position, |v| v.present_position_rad());
+            }
+        })
+    }
+
+    /// The CM730's raw counts of the last step (10 bit, 512 = 0, board channel order; [`Sim::imu`])
+    /// into `out`, (len, [`IMU_WIDTH`]): accelerometer then gyro. 0 for a model without an IMU.
+    pub fn read_imu_raw(&self, out: &mut [i32]) -> Result<(), SimError> {
+        self.fill("imu counts", out, IMU_WIDTH, |s, r| match s.imu() {
+            Some(m) => {
+                for (x, c) in r.iter_mut().zip(m.accel_raw.iter().chain(&m.gyro_raw)) {
+                    *x = i32::from(*c);
+                }
+            }
+            None => r.fill(0),
         })
     }
 

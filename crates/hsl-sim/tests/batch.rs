@@ -250,13 +250,19 @@ fn reset_one_env_and_index_errors() {
         })
     ));
     assert!(SimBatch::from_sims(Vec::new()).is_err());
-    // Sims of another model instance (equal content, another Arc) are refused, naming the env.
-    let other = Model::builtin(SimOptions::default()).unwrap();
+    // Sims of a model with another time step are refused, naming the env and the difference.
+    let other = Model::builtin(SimOptions {
+        dt: 0.002,
+        ..SimOptions::default()
+    })
+    .unwrap();
     let sims = vec![Sim::new(m.clone(), 0).unwrap(), Sim::new(other, 0).unwrap()];
-    assert!(matches!(
-        SimBatch::from_sims(sims),
-        Err(SimError::InEnv { index: 1, .. })
-    ));
+    match SimBatch::from_sims(sims) {
+        Err(SimError::InEnv { index: 1, source }) => {
+            assert!(source.to_string().contains("time step 0.002 s"), "{source}")
+        }
+        other => panic!("expected env 1 refused, got {:?}", other.map(|b| b.len())),
+    }
     let b2 = SimBatch::from_sims(vec![b.sim(0).unwrap().clone()]).unwrap();
     assert_eq!(b2.sim(0).unwrap().state().to_bytes(), s0);
 }
@@ -314,4 +320,128 @@ fn step_each_steps_every_env_its_own_count() {
             found: 2
         })
     ));
+}
+
+/// The built-in robot with every link 20 % heavier (masses and inertias), a model of the same layout.
+fn heavy_model() -> Arc<Model> {
+    let urdf = hsl_sim::model::BUILTIN_URDF;
+    let mut text = String::with_capacity(urdf.len());
+    let mut rest = urdf;
+    // Scale each `<mass value="m"/>` (the inertia tensors' scaling does not matter for the layout test).
+    while let Some(k) = rest.find("<mass value=\"") {
+        let start = k + "<mass value=\"".len();
+        let end = start + rest[start..].find('"').unwrap();
+        let m: f64 = rest[start..end].parse().unwrap();
+        text.push_str(&rest[..start]);
+        text.push_str(&format!("{}", 1.2 * m));
+        rest = &rest[end..];
+    }
+    text.push_str(rest);
+    let d = hsl_sim::RobotDescription::from_str_with_base(&text, "heavy.urdf", None).unwrap();
+    Model::with_config(
+        d,
+        hsl_sim::config::RobotConfig::builtin(),
+        SimOptions::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn envs_of_models_that_differ_in_mass_but_not_in_layout_share_a_batch() {
+    let (m, heavy) = (model(), heavy_model());
+    let nj = m.num_joints();
+    let mass = |m: &Model| m.description.bodies.iter().map(|b| b.mass).sum::<f64>();
+    assert!((mass(&heavy) / mass(&m) - 1.2).abs() < 1e-9);
+    let sims = vec![
+        Sim::new(m.clone(), 3).unwrap(),
+        Sim::new(heavy.clone(), 4).unwrap(),
+        Sim::new(m.clone(), 5).unwrap(),
+    ];
+    let mut b = SimBatch::from_sims(sims).unwrap();
+    b.set_threads(2).unwrap();
+    let mut lone = [
+        Sim::new(m.clone(), 3).unwrap(),
+        Sim::new(heavy.clone(), 4).unwrap(),
+        Sim::new(m.clone(), 5).unwrap(),
+    ];
+    let mut g = Vec::new();
+    for e in 0..3 {
+        g.extend(goals(e, 5));
+    }
+    b.set_goals_rad(&g).unwrap();
+    for (e, s) in lone.iter_mut().enumerate() {
+        s.set_goals_rad(&g[e * nj..(e + 1) * nj]).unwrap();
+    }
+    b.step(300).unwrap();
+    for s in lone.iter_mut() {
+        s.step(300).unwrap();
+    }
+    for (e, s) in lone.iter().enumerate() {
+        assert_eq!(
+            b.sim(e).unwrap().state().to_bytes(),
+            s.state().to_bytes(),
+            "env {e}"
+        );
+    }
+    // The heavier robot presses harder on its feet: the batch steps each env on its own model.
+    let mut fsr = vec![0.0; 3 * 8];
+    b.read_fsr(&mut fsr).unwrap();
+    let weight = |e: usize| fsr[e * 8..(e + 1) * 8].iter().sum::<f64>();
+    assert!(
+        weight(1) / weight(0) > 1.1,
+        "{} vs {}",
+        weight(1),
+        weight(0)
+    );
+
+    // The encoder and raw IMU rows equal each lone Sim's readings.
+    let mut q = vec![0.0; 3 * nj];
+    b.read_encoder_rad(&mut q).unwrap();
+    let mut raw = vec![0; 3 * IMU_WIDTH];
+    b.read_imu_raw(&mut raw).unwrap();
+    for (e, s) in lone.iter().enumerate() {
+        for j in 0..nj {
+            let v = s.servo(j).unwrap().present_position_rad();
+            assert_eq!(q[e * nj + j].to_bits(), v.to_bits(), "env {e} joint {j}");
+        }
+        let r = s.imu().unwrap();
+        let want: Vec<i32> = r
+            .accel_raw
+            .iter()
+            .chain(&r.gyro_raw)
+            .map(|&c| i32::from(c))
+            .collect();
+        assert_eq!(
+            &raw[e * IMU_WIDTH..(e + 1) * IMU_WIDTH],
+            &want[..],
+            "env {e}"
+        );
+        assert!(want.iter().all(|&c| (0..1024).contains(&c)), "{want:?}");
+    }
+
+    // Replacing an env: the old one comes back, the new one steps on; other layouts are refused
+    // and change nothing; an index beyond the batch is an EnvIndex error.
+    let old = b.replace(1, Sim::new(m.clone(), 9).unwrap()).unwrap();
+    assert!(Arc::ptr_eq(old.model(), &heavy));
+    assert_eq!(b.sim(1).unwrap().time(), 0.0);
+    let two_ms = Model::builtin(SimOptions {
+        dt: 0.002,
+        ..SimOptions::default()
+    })
+    .unwrap();
+    assert!(matches!(
+        b.replace(2, Sim::new(two_ms, 0).unwrap()),
+        Err(SimError::InEnv { index: 2, .. })
+    ));
+    assert!(b.sim(2).unwrap().time() > 0.29);
+    assert!(matches!(
+        b.replace(3, Sim::new(m.clone(), 0).unwrap()),
+        Err(SimError::EnvIndex {
+            index: 3,
+            len: 3,
+            ..
+        })
+    ));
+    b.step(2).unwrap();
+    assert!((b.sim(1).unwrap().time() - 0.002).abs() < 1e-12);
 }

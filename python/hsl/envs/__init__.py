@@ -6,7 +6,8 @@ import gymnasium itself, to keep its start-up short): ``gymnasium.make("hsl/Stan
 :class:`hsl.envs.walk.WalkEnv` (velocity-command following on the walking engine). Both render with
 ``render_mode="rgb_array"`` (:mod:`hsl.render`). ``gymnasium.make_vec("hsl/Stand-v0", num_envs=8,
 vectorization_mode="vector_entry_point")`` builds :class:`hsl.envs.vector.StandVectorEnv`: the 8 envs in one
-:class:`hsl.VecSim`, stepped across threads.
+:class:`hsl.VecSim`, stepped across threads; ``hsl/Walk-v0`` likewise (:class:`hsl.envs.vector.WalkVectorEnv`,
+each env its own randomized robot).
 """
 
 from __future__ import annotations
@@ -28,4 +29,8 @@ def register_envs() -> None:
             vector_entry_point="hsl.envs.vector:StandVectorEnv",
         )
     if "hsl/Walk-v0" not in registry:
-        register(id="hsl/Walk-v0", entry_point="hsl.envs.walk:WalkEnv")
+        register(
+            id="hsl/Walk-v0",
+            entry_point="hsl.envs.walk:WalkEnv",
+            vector_entry_point="hsl.envs.vector:WalkVectorEnv",
+        )

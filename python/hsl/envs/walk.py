@@ -53,7 +53,7 @@ from gymnasium import spaces
 from .._hsl import ArgumentError, Sim, Walker, _builtin_robot_toml, _builtin_urdf
 from ._base import HslEnvMixin
 
-__all__ = ["WalkEnv", "robot_files"]
+__all__ = ["WalkEnv", "WalkTask", "WalkEpisode", "robot_files"]
 
 _LEG_IDS = range(7, 19)
 
@@ -95,6 +95,188 @@ def _count_inertials() -> int:
     return len(re.findall(r"<inertial>", _builtin_urdf()))
 
 
+class WalkTask:
+    """What every ``hsl/Walk-v0`` env shares, single or vectorised: its validated arguments, spaces, reward
+    weights and the engine's timing (see the module docstring for their meaning)."""
+
+    def __init__(
+        self,
+        gait: str = "darwin",
+        max_episode_seconds: float = 10.0,
+        control_dt: float = 0.04,
+        action_scale: float = 0.1,
+        command_range: Sequence[Tuple[float, float]] = ((0.0, 0.3), (-0.05, 0.05), (-0.2, 0.2)),
+        randomize: bool = True,
+        mass: float = 0.1,
+        friction: float = 0.3,
+        gain: int = 4,
+        latency: int = 2,
+        obs_noise: float = 0.01,
+        settle_seconds: float = 0.5,
+        max_tilt: float = 0.8,
+        min_height_fraction: float = 0.7,
+        weights: Optional[Dict[str, float]] = None,
+    ) -> None:
+        self.gait = gait
+        self.tick_dt = Walker(gait).control_period
+        self.ticks = max(1, int(round(control_dt / self.tick_dt)))
+        self.control_dt = self.ticks * self.tick_dt
+        self.max_steps = int(round(max_episode_seconds / self.control_dt))
+        cr = np.asarray(command_range, dtype=np.float64)
+        if cr.shape != (3, 2) or not np.all(np.isfinite(cr)) or np.any(cr[:, 0] > cr[:, 1]):
+            raise ArgumentError(f"command_range: expected 3 finite (low, high) pairs, got {command_range}")
+        for name, v in (("mass", mass), ("friction", friction), ("obs_noise", obs_noise)):
+            if not (np.isfinite(v) and 0 <= v < 1):
+                raise ArgumentError(f"{name}: expected a fraction in [0, 1), got {v}")
+        if not (0 <= int(gain) <= 30) or not (0 <= int(latency) <= 10):
+            raise ArgumentError(f"gain, latency: expected 0..30 units and 0..10 ticks, got {gain}, {latency}")
+        self.command_range = cr
+        self.action_scale = float(action_scale)
+        self.randomize = bool(randomize)
+        self.mass, self.friction, self.gain, self.latency = float(mass), float(friction), int(gain), int(latency)
+        self.obs_noise = float(obs_noise)
+        self.settle_steps = int(round(settle_seconds / 0.001))
+        self.max_tilt = float(max_tilt)
+        self.min_height_fraction = float(min_height_fraction)
+        self.weights = {"track": 1.0, "yaw": 0.5, "upright": 0.5, "alive": 0.5, "action": 0.1}
+        if weights:
+            unknown = set(weights) - set(self.weights)
+            if unknown:
+                raise ArgumentError(f"weights: unknown terms {sorted(unknown)} (known: {sorted(self.weights)})")
+            self.weights.update({k: float(v) for k, v in weights.items()})
+        self.n_inertials = _count_inertials()
+        nominal = Sim(noise=False)
+        self.n = nominal.num_joints
+        self.lo, self.hi = nominal.joint_limits.T.copy()
+        self.physics_steps = int(round(self.tick_dt / nominal.dt))
+        lo, hi = self.lo, self.hi
+        big = 1e4
+        low = np.concatenate([lo - 0.1, np.full(6, -big), np.zeros(8), -np.full(3, big), -np.ones(2), -np.full(3, big), np.zeros(3)])
+        high = np.concatenate([hi + 0.1, np.full(6, big), np.full(8, big), np.full(3, big), np.ones(2), np.full(3, big), np.ones(3)])
+        self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self.n,), dtype=np.float32)
+        # observation group scales for the added noise: angles [rad], accel [m/s^2], gyro [rad/s], FSR [N]
+        self.noise_scale = np.concatenate([np.full(20, 1.0), np.full(3, 10.0), np.full(3, 1.0), np.full(8, 10.0)])
+
+    def action(self, action: Any) -> np.ndarray:
+        """The action as (n,) float64 in [-1, 1]; another size is an :class:`ArgumentError`."""
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        if a.shape != (self.n,):
+            raise ArgumentError(f"action: expected {self.n} values, got {a.shape}")
+        return a
+
+    def reward(self, p0: np.ndarray, yaw0: float, p1: np.ndarray, yaw1: float, upright: float, command: np.ndarray,
+               a: np.ndarray) -> Tuple[float, np.ndarray]:
+        """The step's reward and the measured (vx, vy, yaw rate) in the start heading's frame, from the chest's
+        position and yaw before (p0, yaw0) and after (p1, yaw1) the step."""
+        c, s = np.cos(yaw0), np.sin(yaw0)
+        d = (p1 - p0)[:2] / self.control_dt
+        v = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], _wrap(yaw1 - yaw0) / self.control_dt])
+        w = self.weights
+        reward = (
+            w["track"] * np.exp(-np.sum((v[:2] - command[:2]) ** 2) / 0.01)
+            + w["yaw"] * np.exp(-((v[2] - command[2]) ** 2) / 0.04)
+            + w["upright"] * upright
+            + w["alive"]
+            - w["action"] * float(np.mean(a * a))
+        )
+        return float(reward), v
+
+
+class WalkEpisode:
+    """One robot's episode of ``hsl/Walk-v0``, apart from how its :class:`Sim` is stepped: its walking engine,
+    command, goal latency queue and the random draws of its domain randomization, in one fixed order from the
+    episode's generator. :class:`WalkEnv` steps its sim itself; :class:`hsl.envs.vector.WalkVectorEnv` steps
+    many in one :class:`hsl.VecSim`, and both give the same episode for the same generator."""
+
+    def __init__(self, task: WalkTask, files: pathlib.Path) -> None:
+        self.task = task
+        self.files = files
+        self.walker = Walker(task.gait)
+        self.command = np.zeros(3)
+        self.latency = 0
+        self.queue: list = []
+        self.ready = np.zeros(task.n)
+        self.out: Any = None
+        self.steps = 0
+        self.z0 = 1.0
+
+    def new_sim(self, rng: np.random.Generator) -> Sim:
+        """The episode's robot: its seed and (randomized) masses and floor friction, drawn from `rng`."""
+        t = self.task
+        seed = int(rng.integers(0, 2**63 - 1))
+        if not t.randomize:
+            return Sim(seed=seed, noise=False)
+        scales = rng.uniform(1 - t.mass, 1 + t.mass, size=t.n_inertials)
+        fr = float(rng.uniform(1 - t.friction, 1 + t.friction))
+        self.files.mkdir(parents=True, exist_ok=True)
+        urdf, config = robot_files(self.files, scales, fr)
+        return Sim.from_urdf(urdf, config=config, seed=seed, noise=True)
+
+    def begin(self, rng: np.random.Generator, sim: Sim, options: Optional[dict]) -> None:
+        """Draws the command (unless ``options["command"]``), the latency and the leg gains from `rng`, puts
+        `sim` in the engine's walk-ready pose and lets it settle, and starts the engine."""
+        t = self.task
+        if options and "command" in options:
+            c = np.asarray(options["command"], dtype=np.float64)
+            if c.shape != (3,) or not np.all(np.isfinite(c)):
+                raise ArgumentError(f"options['command']: expected (vx, vy, yaw_rate), got {options['command']}")
+            self.command = c
+        else:
+            self.command = rng.uniform(t.command_range[:, 0], t.command_range[:, 1])
+        if t.randomize:
+            self.latency = int(rng.integers(0, t.latency + 1))
+            gains = 32 + rng.integers(-t.gain, t.gain + 1, size=12)
+        else:
+            self.latency = 0
+            gains = np.full(12, 32)
+        for i, g in zip(_LEG_IDS, gains):
+            sim.servo(i).p_gain = int(g)
+        # Start in the engine's walk-ready pose, the soles flat on the floor: the chest placed where the
+        # engine's plan puts it over its soles (odometry frame = the ground).
+        w = self.walker
+        w.reset()
+        w.command(*self.command)
+        w.stop()
+        out = w.tick(dt=t.tick_dt)
+        ready = out.goals
+        sim.set_joint_positions(ready)
+        sim.set_goals(ready)
+        chest = out.odom_from_chest
+        sim.set_base_pose(chest[:3, 3] + [0.0, 0.0, 0.002], _quaternion(chest[:3, :3]))
+        sim.step(t.settle_steps)
+        w.start()
+        self.queue = [ready.copy() for _ in range(self.latency)]
+        self.ready = ready
+        self.out = out
+        self.steps = 0
+        self.z0 = float(sim.base_position[2])
+
+    def goals(self, gyro_raw: Any, a: np.ndarray) -> np.ndarray:
+        """One engine tick from the CM730 gyro counts: the goals the servos get now (``latency`` ticks old)."""
+        t = self.task
+        out = self.walker.tick(gyro_raw=[int(g) for g in gyro_raw], dt=t.tick_dt)
+        self.queue.append(np.clip(out.goals + t.action_scale * a, t.lo, t.hi))
+        self.out = out
+        return self.queue.pop(0)
+
+    def observe(self, rng: np.random.Generator, encoder_q: Any, accel: Any, gyro: Any, fsr: Any) -> np.ndarray:
+        """The observation from the robot's readings (ID order; FSR (8,): right foot, then left), with the
+        observation noise drawn from `rng` when randomizing."""
+        t = self.task
+        sensed = np.concatenate([encoder_q, accel, gyro, np.asarray(fsr).reshape(-1)])
+        if t.randomize and t.obs_noise > 0:
+            sensed = sensed + rng.normal(0.0, 1.0, sensed.shape) * t.obs_noise * t.noise_scale
+            sensed[34 - 8 :] = np.maximum(sensed[34 - 8 :], 0.0)  # FSR forces stay >= 0
+        out = self.out
+        support = np.zeros(3)
+        support[["double", "right", "left"].index(out.support)] = 1.0
+        obs = np.concatenate(
+            [sensed, self.command, [np.sin(2 * np.pi * out.phase), np.cos(2 * np.pi * out.phase)], out.command, support]
+        ).astype(np.float32)
+        return np.clip(obs, t.observation_space.low, t.observation_space.high)
+
+
 class WalkEnv(HslEnvMixin, gym.Env):
     """Velocity-command following on the walking engine (see the module docstring)."""
 
@@ -122,162 +304,70 @@ class WalkEnv(HslEnvMixin, gym.Env):
         height: int = 240,
     ) -> None:
         self._init_render(render_mode, width, height)
-        self.walker = Walker(gait)
-        self.tick_dt = self.walker.control_period
-        self.ticks = max(1, int(round(control_dt / self.tick_dt)))
-        self.control_dt = self.ticks * self.tick_dt
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.control_dt))}
-        self.max_steps = int(round(max_episode_seconds / self.control_dt))
-        cr = np.asarray(command_range, dtype=np.float64)
-        if cr.shape != (3, 2) or not np.all(np.isfinite(cr)) or np.any(cr[:, 0] > cr[:, 1]):
-            raise ArgumentError(f"command_range: expected 3 finite (low, high) pairs, got {command_range}")
-        for name, v in (("mass", mass), ("friction", friction), ("obs_noise", obs_noise)):
-            if not (np.isfinite(v) and 0 <= v < 1):
-                raise ArgumentError(f"{name}: expected a fraction in [0, 1), got {v}")
-        if not (0 <= int(gain) <= 30) or not (0 <= int(latency) <= 10):
-            raise ArgumentError(f"gain, latency: expected 0..30 units and 0..10 ticks, got {gain}, {latency}")
-        self.command_range = cr
-        self.action_scale = float(action_scale)
-        self.randomize = bool(randomize)
-        self.mass, self.friction, self.gain, self.latency = float(mass), float(friction), int(gain), int(latency)
-        self.obs_noise = float(obs_noise)
-        self.settle_steps = int(round(settle_seconds / 0.001))
-        self.max_tilt = float(max_tilt)
-        self.min_height_fraction = float(min_height_fraction)
-        self.weights = {"track": 1.0, "yaw": 0.5, "upright": 0.5, "alive": 0.5, "action": 0.1}
-        if weights:
-            unknown = set(weights) - set(self.weights)
-            if unknown:
-                raise ArgumentError(f"weights: unknown terms {sorted(unknown)} (known: {sorted(self.weights)})")
-            self.weights.update({k: float(v) for k, v in weights.items()})
+        self.task = WalkTask(
+            gait, max_episode_seconds, control_dt, action_scale, command_range, randomize, mass, friction, gain,
+            latency, obs_noise, settle_seconds, max_tilt, min_height_fraction, weights,
+        )
+        t = self.task
+        self.control_dt = t.control_dt
+        self.command_range = t.command_range
+        self.max_tilt, self.min_height_fraction = t.max_tilt, t.min_height_fraction
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / t.control_dt))}
+        self.observation_space = t.observation_space
+        self.action_space = t.action_space
         self._tmp = tempfile.TemporaryDirectory(prefix="hsl-walk-")
-        self._n_inertials = _count_inertials()
+        self.episode = WalkEpisode(t, pathlib.Path(self._tmp.name))
+        self.walker = self.episode.walker
         self.sim = Sim(noise=False)
-        self.n = self.sim.num_joints
-        lo, hi = self.sim.joint_limits.T
-        big = 1e4
-        low = np.concatenate([lo - 0.1, np.full(6, -big), np.zeros(8), -np.full(3, big), -np.ones(2), -np.full(3, big), np.zeros(3)])
-        high = np.concatenate([hi + 0.1, np.full(6, big), np.full(8, big), np.full(3, big), np.ones(2), np.full(3, big), np.ones(3)])
-        self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(self.n,), dtype=np.float32)
-        # observation group scales for the added noise: angles [rad], accel [m/s^2], gyro [rad/s], FSR [N]
-        self._noise_scale = np.concatenate([np.full(20, 1.0), np.full(3, 10.0), np.full(3, 1.0), np.full(8, 10.0)])
-        self.command = np.zeros(3)
-        self._steps = 0
-        self._latency = 0
-        self._queue: list = []
-        self._out = None
+        self.n = t.n
+        self._z0 = 1.0
+
+    @property
+    def command(self) -> np.ndarray:
+        """The episode's velocity command (vx, vy [m/s], yaw_rate [rad/s])."""
+        return self.episode.command
 
     # -- episode --------------------------------------------------------------------------------------
 
-    def _make_sim(self, seed: int) -> Sim:
-        rng = self.np_random
-        if not self.randomize:
-            return Sim(seed=seed, noise=False)
-        scales = rng.uniform(1 - self.mass, 1 + self.mass, size=self._n_inertials)
-        fr = float(rng.uniform(1 - self.friction, 1 + self.friction))
-        urdf, config = robot_files(pathlib.Path(self._tmp.name), scales, fr)
-        return Sim.from_urdf(urdf, config=config, seed=seed, noise=True)
-
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         super().reset(seed=seed)
-        rng = self.np_random
-        sim_seed = int(rng.integers(0, 2**63 - 1))
-        self.sim = self._make_sim(sim_seed)
-        if options and "command" in options:
-            c = np.asarray(options["command"], dtype=np.float64)
-            if c.shape != (3,) or not np.all(np.isfinite(c)):
-                raise ArgumentError(f"options['command']: expected (vx, vy, yaw_rate), got {options['command']}")
-            self.command = c
-        else:
-            self.command = rng.uniform(self.command_range[:, 0], self.command_range[:, 1])
-        if self.randomize:
-            self._latency = int(rng.integers(0, self.latency + 1))
-            gains = 32 + rng.integers(-self.gain, self.gain + 1, size=12)
-        else:
-            self._latency = 0
-            gains = np.full(12, 32)
-        for i, g in zip(_LEG_IDS, gains):
-            self.sim.servo(i).p_gain = int(g)
-        # Start in the engine's walk-ready pose, the soles flat on the floor: the chest placed where the
-        # engine's plan puts it over its soles (odometry frame = the ground).
-        self.walker.reset()
-        self.walker.command(*self.command)
-        self.walker.stop()
-        out = self.walker.tick(dt=self.tick_dt)
-        ready = out.goals
-        self.sim.set_joint_positions(ready)
-        self.sim.set_goals(ready)
-        chest = out.odom_from_chest
-        self.sim.set_base_pose(chest[:3, 3] + [0.0, 0.0, 0.002], _quaternion(chest[:3, :3]))
-        self.sim.step(self.settle_steps)
-        self.walker.start()
-        self._queue = [ready.copy() for _ in range(self._latency)]
-        self._out = out
-        self._steps = 0
-        self._z0 = float(self.sim.base_position[2])
-        self._last_action = np.zeros(self.n)
+        ep = self.episode
+        self.sim = ep.new_sim(self.np_random)
+        ep.begin(self.np_random, self.sim, options)
+        self._z0 = ep.z0
         return self._obs(), self._info(0.0, np.zeros(3))
 
     # -- stepping -------------------------------------------------------------------------------------
 
     def step(self, action: Any):
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
-        if a.shape != (self.n,):
-            raise ArgumentError(f"action: expected {self.n} values, got {a.shape}")
-        p0 = np.asarray(self.sim.base_position, dtype=np.float64).copy()
-        yaw0 = _yaw(self.sim.base_quaternion)
-        lo, hi = self.sim.joint_limits.T
-        for _ in range(self.ticks):
-            out = self.walker.tick(gyro_raw=[int(g) for g in self.sim.imu_gyro_raw], dt=self.tick_dt)
-            goals = np.clip(out.goals + self.action_scale * a, lo, hi)
-            self._queue.append(goals)
-            self.sim.set_goals(self._queue.pop(0))
-            self.sim.step(int(round(self.tick_dt / self.sim.dt)))
-            self._out = out
-        self._steps += 1
-        p1 = np.asarray(self.sim.base_position, dtype=np.float64)
-        yaw1 = _yaw(self.sim.base_quaternion)
-        c, s = np.cos(yaw0), np.sin(yaw0)
-        d = (p1 - p0)[:2] / self.control_dt
-        v = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], _wrap(yaw1 - yaw0) / self.control_dt])
+        t, ep, sim = self.task, self.episode, self.sim
+        a = t.action(action)
+        p0 = np.asarray(sim.base_position, dtype=np.float64).copy()
+        yaw0 = _yaw(sim.base_quaternion)
+        for _ in range(t.ticks):
+            sim.set_goals(ep.goals(sim.imu_gyro_raw, a))
+            sim.step(t.physics_steps)
+        ep.steps += 1
+        p1 = np.asarray(sim.base_position, dtype=np.float64)
         upright = self._upright()
-        w = self.weights
-        reward = (
-            w["track"] * np.exp(-np.sum((v[:2] - self.command[:2]) ** 2) / 0.01)
-            + w["yaw"] * np.exp(-((v[2] - self.command[2]) ** 2) / 0.04)
-            + w["upright"] * upright
-            + w["alive"]
-            - w["action"] * float(np.mean(a * a))
-        )
+        reward, v = t.reward(p0, yaw0, p1, _yaw(sim.base_quaternion), upright, ep.command, a)
         height = float(p1[2])
         fallen = self._fallen(upright, height)
-        truncated = self._steps >= self.max_steps and not fallen
-        self._last_action = a
-        return self._obs(), float(reward), bool(fallen), bool(truncated), self._info(upright, v)
+        truncated = ep.steps >= t.max_steps and not fallen
+        return self._obs(), reward, bool(fallen), bool(truncated), self._info(upright, v)
 
     def _obs(self) -> np.ndarray:
         s = self.sim
-        sensed = np.concatenate([s.encoder_q, s.imu_accel, s.imu_gyro, s.fsr.reshape(-1)])
-        if self.randomize and self.obs_noise > 0:
-            sensed = sensed + self.np_random.normal(0.0, 1.0, sensed.shape) * self.obs_noise * self._noise_scale
-            sensed[34 - 8 :] = np.maximum(sensed[34 - 8 :], 0.0)  # FSR forces stay >= 0
-        out = self._out
-        support = np.zeros(3)
-        support[["double", "right", "left"].index(out.support)] = 1.0
-        obs = np.concatenate(
-            [sensed, self.command, [np.sin(2 * np.pi * out.phase), np.cos(2 * np.pi * out.phase)], out.command, support]
-        ).astype(np.float32)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        return self.episode.observe(self.np_random, s.encoder_q, s.imu_accel, s.imu_gyro, s.fsr)
 
     def _info(self, upright: float, v: np.ndarray) -> Dict[str, Any]:
         return {
             "time": self.sim.time,
-            "command": self.command.copy(),
+            "command": self.episode.command.copy(),
             "velocity": np.asarray(v, dtype=np.float64).copy(),
             "upright": upright,
             "chest_height": float(self.sim.base_position[2]),
-            "latency_ticks": self._latency,
+            "latency_ticks": self.episode.latency,
         }
 
     # -- rendering ------------------------------------------------------------------------------------
