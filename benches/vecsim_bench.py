@@ -7,6 +7,9 @@
   actuators holding q = 0, implicitfast, the same timestep) with ``mujoco.rollout`` over N initial states
   (standing, after the same settling), on 1 and 2 threads (one MjData per thread).
 - Scaling efficiency per core: rate on 2 threads / (2 x rate on 1 thread).
+- hsl/Walk-v0 (``--walk``): control steps (40 ms, 5 engine ticks) per wall second of N = 1, 2, 8 walking
+  robots, each its own randomized robot: the vectorised env (``WalkVectorEnv``, one VecSim) on 1 and 2 threads
+  against N single ``WalkEnv`` stepped one after the other.
 - Ray (if installed): examples/ray_sweep.py's sweep (``--ray-tasks`` walks of ``--ray-seconds``) on a local
   cluster of 1 and of 2 CPUs against the same sweep serially in this process, and the overhead per task
   (the wall time of no-op tasks, and of the sweep beyond its serial time).
@@ -14,7 +17,7 @@
 The machine may be shared: the figures are medians of noisy runs; compare ratios measured in one run.
 Build the extension in release first (``maturin develop --release -m crates/hsl-py/Cargo.toml``)::
 
-    python benches/vecsim_bench.py [--repeats 5] [--steps 4000] [--no-ray]
+    python benches/vecsim_bench.py [--repeats 5] [--steps 4000] [--no-ray] [--walk]
 """
 
 from __future__ import annotations
@@ -95,6 +98,38 @@ def bench_mujoco(n: int, threads: int, steps: int, repeats: int) -> "tuple[float
         return median_rate(run, n * k, repeats)
 
 
+def bench_walk(n: int, threads: "int | None", repeats: int) -> float:
+    """Median control steps per wall second of N walking robots: WalkVectorEnv on `threads` threads, or (None)
+    N single WalkEnv stepped one after the other."""
+    import gymnasium as gym  # noqa: F401  (registers the envs)
+    from hsl.envs.vector import WalkVectorEnv
+    from hsl.envs.walk import WalkEnv
+
+    k = max(10, 160 // n)
+    cmd = {"command": (0.3, 0.0, 0.0)}
+    if threads is None:
+        envs = [WalkEnv(max_episode_seconds=600.0) for _ in range(n)]
+        for i, e in enumerate(envs):
+            e.reset(seed=i, options=cmd)
+        zero = np.zeros(20, dtype=np.float32)
+
+        def run():
+            for _ in range(k):
+                for e in envs:
+                    e.step(zero)
+    else:
+        venv = WalkVectorEnv(n, threads=threads, max_episode_seconds=600.0)
+        venv.reset(seed=0, options=cmd)
+        zeros = np.zeros((n, 20), dtype=np.float32)
+
+        def run():
+            for _ in range(k):
+                venv.step(zeros)
+
+    run()  # past the start
+    return median_rate(run, n * k, repeats)[0]
+
+
 def bench_ray(tasks: int, seconds: float, repeats: int) -> dict:
     import ray
     import ray_sweep
@@ -135,6 +170,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=4000, help="env-steps per timed run")
     ap.add_argument("--no-ray", action="store_true")
     ap.add_argument("--no-mujoco", action="store_true")
+    ap.add_argument("--walk", action="store_true", help="also hsl/Walk-v0 vectorised against single envs")
     ap.add_argument("--ray-tasks", type=int, default=4)
     ap.add_argument("--ray-seconds", type=float, default=1.0, help="walking time per task [s]")
     args = ap.parse_args()
@@ -158,6 +194,14 @@ def main() -> None:
                      f" {h2[0] / m2[0]:>6.2f} [{h2[1] / m2[1]:>6.2f}]")
         print(line, flush=True)
     print("eff/core: wall rate on 2 threads / (2 x wall rate on 1 thread); 1.0 is perfect scaling")
+    if args.walk:
+        print("\nhsl/Walk-v0: control steps (40 ms) per wall second, N walking robots (randomized), zero action")
+        print(f"{'N':>4} {'N x WalkEnv':>12} {'vector 1 thr':>13} {'vector 2 thr':>13} {'eff/core':>9} {'2 thr / single':>15}")
+        for n in (1, 2, 8):
+            single = bench_walk(n, None, args.repeats)
+            v1 = bench_walk(n, 1, args.repeats)
+            v2 = bench_walk(n, 2, args.repeats)
+            print(f"{n:>4} {single:>12.1f} {v1:>13.1f} {v2:>13.1f} {v2 / (2 * v1):>9.2f} {v2 / single:>15.2f}", flush=True)
     if not args.no_ray:
         try:
             import ray  # noqa: F401

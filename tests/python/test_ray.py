@@ -1,6 +1,6 @@
 """examples/ray_sweep.py on a local Ray cluster (2 CPUs): the sweep's results equal the same sweep run serially
-in this process, bit for bit. Ray is not in requirements-test.txt (an 80 MB wheel, ~250 MB installed): the
-test runs where ``pip install ray`` was done and is skipped otherwise."""
+in this process, bit for bit. Ray is in requirements-test.txt, so the suite runs it; a bare ``pytest`` without
+Ray installed skips it."""
 
 import importlib.util
 import pathlib
