@@ -35,11 +35,11 @@ def test_make_vec_builds_the_vector_env():
     env.close()
 
 
-@pytest.mark.parametrize("threads", [1, 2])
-def test_env_i_equals_a_single_env_seeded_seed_plus_i(threads):
-    n, k, seed = 3, 12, 5
-    venv = StandVectorEnv(num_envs=n, threads=threads, **KW)
-    acts = _actions(np.random.default_rng(1), n, k)
+def _check_env_i_equals_a_single_env(venv, make_single, acts, seed):
+    """Steps `venv` through `acts` ((k, n, 20)) from ``reset(seed=seed)``, then a single env of `make_single()`
+    per i from ``reset(seed=seed + i)`` through the same actions, with gymnasium's next-step autoreset: every
+    observation, reward and flag equal bit for bit. Returns the number of autoresets crossed."""
+    k, n = acts.shape[:2]
     vobs, _ = venv.reset(seed=seed)
     vs = [(vobs, None, None, None)]
     for t in range(k):
@@ -47,7 +47,7 @@ def test_env_i_equals_a_single_env_seeded_seed_plus_i(threads):
         vs.append((o, r, te, tr))
     resets = 0
     for i in range(n):
-        env = gym.make("hsl/Stand-v0", **KW).unwrapped
+        env = make_single()
         o, _ = env.reset(seed=seed + i)
         assert o.tobytes() == vs[0][0][i].tobytes(), f"env {i} reset"
         done = False
@@ -62,6 +62,15 @@ def test_env_i_equals_a_single_env_seeded_seed_plus_i(threads):
             assert o.tobytes() == vo[i].tobytes(), f"env {i} step {t}"
             assert (r, te, tr) == (vr[i], vte[i], vtr[i]), f"env {i} step {t}"
             done = te or tr
+    return resets
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_env_i_equals_a_single_env_seeded_seed_plus_i(threads):
+    n, k = 3, 12
+    venv = StandVectorEnv(num_envs=n, threads=threads, **KW)
+    acts = _actions(np.random.default_rng(1), n, k)
+    resets = _check_env_i_equals_a_single_env(venv, lambda: gym.make("hsl/Stand-v0", **KW).unwrapped, acts, 5)
     assert resets == 2 * n  # the test crossed autoresets in every env
 
 
@@ -129,31 +138,10 @@ def test_walk_make_vec_builds_the_vector_env():
 def test_walk_env_i_equals_a_single_walk_env_seeded_seed_plus_i(threads):
     from hsl.envs.vector import WalkVectorEnv
 
-    n, k, seed = 3, 24, 11
+    n, k = 3, 24
     venv = WalkVectorEnv(num_envs=n, threads=threads, **WKW)
     acts = np.random.default_rng(2).uniform(-0.3, 0.3, size=(k, n, 20)).astype(np.float32)
-    vobs, _ = venv.reset(seed=seed)
-    vs = [(vobs, None, None, None)]
-    for t in range(k):
-        o, r, te, tr, _ = venv.step(acts[t])
-        vs.append((o, r, te, tr))
-    resets = 0
-    for i in range(n):
-        env = gym.make("hsl/Walk-v0", **WKW).unwrapped
-        o, _ = env.reset(seed=seed + i)
-        assert o.tobytes() == vs[0][0][i].tobytes(), f"env {i} reset"
-        done = False
-        for t in range(k):
-            vo, vr, vte, vtr = vs[t + 1]
-            if done:
-                o, _ = env.reset()
-                r, te, tr = 0.0, False, False
-                resets += 1
-            else:
-                o, r, te, tr, _ = env.step(acts[t][i])
-            assert o.tobytes() == vo[i].tobytes(), f"env {i} step {t}"
-            assert (r, te, tr) == (vr[i], vte[i], vtr[i]), f"env {i} step {t}"
-            done = te or tr
+    resets = _check_env_i_equals_a_single_env(venv, lambda: gym.make("hsl/Walk-v0", **WKW).unwrapped, acts, 11)
     assert resets == 2 * n
     venv.close()
 

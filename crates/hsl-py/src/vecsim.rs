@@ -110,6 +110,24 @@ fn env_arg(i: i64, n: usize, what: &str) -> PyResult<usize> {
     Ok(i as usize)
 }
 
+/// Sets `batch`'s thread count from the optional `threads` argument (an int >= 1; else an `ArgumentError`).
+fn set_threads_arg(
+    py: Python<'_>,
+    batch: &mut SimBatch,
+    threads: Option<&Bound<'_, PyAny>>,
+) -> PyResult<()> {
+    if let Some(t) = threads {
+        let t = errors::u64_arg(t, "threads")?;
+        if t == 0 {
+            return Err(errors::arg_err("threads = 0: expected at least 1"));
+        }
+        batch
+            .set_threads(t as usize)
+            .map_err(|e| errors::sim_err(py, &e))?;
+    }
+    Ok(())
+}
+
 fn shaped<'py, T: numpy::Element>(
     py: Python<'py>,
     v: Vec<T>,
@@ -232,15 +250,7 @@ impl PyVecSim {
         let mut batch = py
             .detach(|| SimBatch::new(model, n as usize, seed))
             .map_err(|e| errors::sim_err(py, &e))?;
-        if let Some(t) = threads {
-            let t = errors::u64_arg(t, "threads")?;
-            if t == 0 {
-                return Err(errors::arg_err("threads = 0: expected at least 1"));
-            }
-            batch
-                .set_threads(t as usize)
-                .map_err(|e| errors::sim_err(py, &e))?;
-        }
+        set_threads_arg(py, &mut batch, threads)?;
         let origins = vec![origin; n as usize];
         Ok(PyVecSim::from_batch(batch, origins))
     }
@@ -264,15 +274,7 @@ impl PyVecSim {
         let origins = sims.iter().map(|s| s.origin.clone()).collect();
         let inner = sims.iter().map(|s| s.sim.clone()).collect();
         let mut batch = SimBatch::from_sims(inner).map_err(|e| errors::sim_err(py, &e))?;
-        if let Some(t) = threads {
-            let t = errors::u64_arg(t, "threads")?;
-            if t == 0 {
-                return Err(errors::arg_err("threads = 0: expected at least 1"));
-            }
-            batch
-                .set_threads(t as usize)
-                .map_err(|e| errors::sim_err(py, &e))?;
-        }
+        set_threads_arg(py, &mut batch, threads)?;
         Ok(PyVecSim::from_batch(batch, origins))
     }
 

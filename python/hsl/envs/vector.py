@@ -47,6 +47,21 @@ from .walk import WalkEpisode, WalkTask, _yaw
 __all__ = ["StandVectorEnv", "WalkVectorEnv"]
 
 
+def _check_vector_args(env_id: str, num_envs: Any, threads: Any, render_mode: Optional[str]) -> int:
+    """``num_envs`` as an int >= 1, after checking it, ``threads`` (None or an int >= 1) and ``render_mode`` (None:
+    a vector env does not render): else an :class:`ArgumentError` naming the argument."""
+    if render_mode is not None:
+        raise ArgumentError(
+            f"render_mode: the vector env does not render (expected None, got {render_mode!r}); "
+            f"render a single {env_id} env"
+        )
+    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        raise ArgumentError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
+        raise ArgumentError(f"threads: expected None or an integer >= 1, got {threads!r}")
+    return int(num_envs)
+
+
 class StandVectorEnv(gym.vector.VectorEnv):
     """``num_envs`` standing-balance envs (``hsl/Stand-v0``) on one :class:`hsl.VecSim` (see the module docstring)."""
 
@@ -66,14 +81,7 @@ class StandVectorEnv(gym.vector.VectorEnv):
         threads: Optional[int] = None,
         render_mode: Optional[str] = None,
     ) -> None:
-        if render_mode is not None:
-            raise ArgumentError(
-                f"render_mode: the vector env does not render (expected None, got {render_mode!r}); "
-                "render a single hsl/Stand-v0 env"
-            )
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ArgumentError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
-        self.num_envs = int(num_envs)
+        self.num_envs = _check_vector_args("hsl/Stand-v0", num_envs, None, render_mode)
         self.render_mode = None
         self.vsim = VecSim(self.num_envs, threads=threads)
         self.task = StandTask(
@@ -190,6 +198,9 @@ class WalkVectorEnv(gym.vector.VectorEnv):
     between the VecSim's parallel steps (every 8 ms of simulated time); an env being reset (its robot built,
     posed and settled) is done on the calling thread.
 
+    Keyword arguments: ``num_envs``, ``threads`` (OS threads of the VecSim, default every core) and
+    :class:`hsl.envs.walk.WalkTask`'s (those of ``hsl/Walk-v0``).
+
     Autoreset: ``AutoresetMode.NEXT_STEP``, as :class:`StandVectorEnv`. Info: ``time``, ``command``,
     ``velocity``, ``upright``, ``chest_height`` and ``latency_ticks`` per env with their ``_key`` masks
     (``velocity`` and ``upright`` masked off for an env reset in that step). Rendering is not supported.
@@ -201,38 +212,13 @@ class WalkVectorEnv(gym.vector.VectorEnv):
         self,
         num_envs: int = 1,
         gait: str = "darwin",
-        max_episode_seconds: float = 10.0,
-        control_dt: float = 0.04,
-        action_scale: float = 0.1,
-        command_range: Sequence[Any] = ((0.0, 0.3), (-0.05, 0.05), (-0.2, 0.2)),
-        randomize: bool = True,
-        mass: float = 0.1,
-        friction: float = 0.3,
-        gain: int = 4,
-        latency: int = 2,
-        obs_noise: float = 0.01,
-        settle_seconds: float = 0.5,
-        max_tilt: float = 0.8,
-        min_height_fraction: float = 0.7,
-        weights: Optional[dict] = None,
         threads: Optional[int] = None,
         render_mode: Optional[str] = None,
+        **task: Any,
     ) -> None:
-        if render_mode is not None:
-            raise ArgumentError(
-                f"render_mode: the vector env does not render (expected None, got {render_mode!r}); "
-                "render a single hsl/Walk-v0 env"
-            )
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ArgumentError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
-        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
-            raise ArgumentError(f"threads: expected None or an integer >= 1, got {threads!r}")
-        self.num_envs = n = int(num_envs)
+        self.num_envs = n = _check_vector_args("hsl/Walk-v0", num_envs, threads, render_mode)
         self.render_mode = None
-        self.task = t = WalkTask(
-            gait, max_episode_seconds, control_dt, action_scale, command_range, randomize, mass, friction, gain,
-            latency, obs_noise, settle_seconds, max_tilt, min_height_fraction, weights,
-        )
+        self.task = t = WalkTask(gait, **task)
         self.single_observation_space = t.observation_space
         self.single_action_space = t.action_space
         self.observation_space = batch_space(self.single_observation_space, n)

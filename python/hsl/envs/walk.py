@@ -278,36 +278,22 @@ class WalkEpisode:
 
 
 class WalkEnv(HslEnvMixin, gym.Env):
-    """Velocity-command following on the walking engine (see the module docstring)."""
+    """Velocity-command following on the walking engine (see the module docstring). Its keyword arguments are
+    :class:`WalkTask`'s (``gait``, ``max_episode_seconds``, ``control_dt``, ``randomize``, ...) and the rendering's
+    (``render_mode``, ``width``, ``height``)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
 
     def __init__(
         self,
         gait: str = "darwin",
-        max_episode_seconds: float = 10.0,
-        control_dt: float = 0.04,
-        action_scale: float = 0.1,
-        command_range: Sequence[Tuple[float, float]] = ((0.0, 0.3), (-0.05, 0.05), (-0.2, 0.2)),
-        randomize: bool = True,
-        mass: float = 0.1,
-        friction: float = 0.3,
-        gain: int = 4,
-        latency: int = 2,
-        obs_noise: float = 0.01,
-        settle_seconds: float = 0.5,
-        max_tilt: float = 0.8,
-        min_height_fraction: float = 0.7,
-        weights: Optional[Dict[str, float]] = None,
         render_mode: Optional[str] = None,
         width: int = 320,
         height: int = 240,
+        **task: Any,
     ) -> None:
         self._init_render(render_mode, width, height)
-        self.task = WalkTask(
-            gait, max_episode_seconds, control_dt, action_scale, command_range, randomize, mass, friction, gain,
-            latency, obs_noise, settle_seconds, max_tilt, min_height_fraction, weights,
-        )
+        self.task = WalkTask(gait, **task)
         t = self.task
         self.control_dt = t.control_dt
         self.command_range = t.command_range
