@@ -133,7 +133,9 @@ def main() -> None:
         browser = None if args.no_browser else p.chromium.launch(executable_path=chromium, args=flags, headless=True)
         sim = hsl.Sim(noise=False)
         step = make_stepper(sim, args.motion)
-        viewer = hsl.view.Viewer(sim, port=free_port(), rate=args.rate, budget=budget)
+        # No page open: draw anyway, to measure the drawing alone (a Viewer draws nothing without a page).
+        viewer = hsl.view.Viewer(sim, port=free_port(), rate=args.rate, budget=budget,
+                                 draw_without_page=args.no_browser)
         if browser is not None:
             page = browser.new_page(viewport={"width": 1280, "height": 800})
             page.goto(viewer.url)

@@ -495,7 +495,8 @@ def test_live_view_attempt_during_a_step_does_not_hold_back_the_next_update():
 
     pytest.importorskip("viser")
     sim = hsl.Sim(noise=False)
-    viewer = hsl.view.Viewer(sim, port=free_port(), rate=1.0, budget=None)  # a frame a second at most
+    viewer = hsl.view.Viewer(sim, port=free_port(), rate=1.0, budget=None,  # a frame a second at most
+                             draw_without_page=True)  # as if a page were open
     viewer.pause()
     try:
         viewer.update(force=True)
@@ -511,3 +512,26 @@ def test_live_view_attempt_during_a_step_does_not_hold_back_the_next_update():
         assert viewer.update(), "the script's update right after the step draws"
     finally:
         viewer.close()
+
+
+def test_live_view_draws_nothing_while_no_page_is_open():
+    """With no page open the due updates draw nothing (counted in ``idle``), a forced one still draws, and
+    ``draw_without_page=True`` draws as if a page were open."""
+    pytest.importorskip("viser")
+    sim = hsl.Sim(noise=False)
+    for without_page in (False, True):
+        viewer = hsl.view.Viewer(sim, port=free_port(), rate=20.0, budget=None, draw_without_page=without_page)
+        viewer.pause()
+        try:
+            frames, drawn = viewer.frames, 0
+            for _ in range(6):
+                time.sleep(0.06)  # past 1 / rate: each update is due
+                sim.step(20)
+                drawn += viewer.update()
+            if without_page:
+                assert drawn == 6 and viewer.idle == 0
+            else:
+                assert drawn == 0 and viewer.frames == frames and viewer.idle == 6
+            assert viewer.update(force=True) and viewer.frames == frames + drawn + 1
+        finally:
+            viewer.close()

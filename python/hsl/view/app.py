@@ -413,7 +413,10 @@ class Viewer:
     A background thread draws the sim ``rate`` times a second while it is idle (between calls, in a notebook);
     while ``sim.step`` runs the sim is busy and that frame is skipped, so the simulation never waits for the
     viewer. A script that steps in a tight loop calls :meth:`update` after each step: it draws at most ``rate``
-    times a second and returns at once otherwise.
+    times a second and returns at once otherwise. While no page is open nothing is drawn (an update that finds
+    no client counts in :attr:`idle` and costs a look at viser's client list): a page opened later gets the
+    scene as last drawn and the next frame within ``1 / rate``. ``draw_without_page=True`` draws regardless
+    (to measure the drawing alone, as ``benches/view_overhead.py --no-browser`` does).
 
     A frame reads ``sim.body_poses()`` once, turns it into each body's pose in its parent body's frame (the
     URDF's tree, so a joint's motion is one orientation message) and sends only what moved visibly
@@ -430,7 +433,8 @@ class Viewer:
     """
 
     def __init__(self, sim: Any, port: int = 8080, host: str = "127.0.0.1", rate: float = 30.0,
-                 plots: bool = True, window: float = 10.0, budget: Optional[float] = 0.05) -> None:
+                 plots: bool = True, window: float = 10.0, budget: Optional[float] = 0.05,
+                 draw_without_page: bool = False) -> None:
         rate, window = _number("rate", rate), _number("window", window)
         budget = None if budget is None else _number("budget", budget)
         if not rate > 0 or not math.isfinite(rate):
@@ -472,6 +476,9 @@ class Viewer:
         self._local = np.zeros((len(frames), 7))
         self.frames = 0
         self.skipped = 0
+        self.idle = 0
+        """Updates that were due but found no page open (nothing drawn)."""
+        self.draw_without_page = bool(draw_without_page)
         self._plots: dict[str, Any] = {}
         self._names = list(sim.joint_names)
         self._last_plot = -math.inf
@@ -509,6 +516,10 @@ class Viewer:
         well under a microsecond). ``False`` if nothing was drawn."""
         now = time.monotonic()
         if not force and now < self._next_frame:
+            return False
+        if not force and not self.draw_without_page and not self.server.get_clients():
+            self.idle += 1  # nobody is looking: look again in a frame's time
+            self._next_frame = now + 1.0 / self.rate
             return False
         if not self._drawing.acquire(blocking=False):
             return False
