@@ -368,7 +368,7 @@ impl Sim {
         }
         let dof = std::mem::take(&mut world.dof);
         let link_ids = std::mem::take(&mut world.link_ids);
-        if let Some(mb) = world.multibody_mut() {
+        if let Some(mb) = world.multibody_mut_dynamics_only() {
             for (i, &k) in dof.iter().enumerate() {
                 let p = &model.joint_params[i];
                 let d = self.drives[i];

@@ -337,10 +337,21 @@ impl World {
         self.physics.multibody_joints.get(*h).map(|(mb, _)| mb)
     }
 
-    /// The robot's multibody, mutable.
+    /// The robot's multibody, mutable. rapier then re-runs its forward kinematics at the next
+    /// step's start (a user change: joint coordinates, root pose).
     pub fn multibody_mut(&mut self) -> Option<&mut Multibody> {
         let h = self.joints.first()?;
         self.physics.multibody_joints.get_mut(*h).map(|(mb, _)| mb)
+    }
+
+    /// The robot's multibody, mutable, for what leaves its kinematics as they are (per-DoF damping,
+    /// friction, joint springs): rapier's next step does not re-run its forward kinematics for it.
+    pub(crate) fn multibody_mut_dynamics_only(&mut self) -> Option<&mut Multibody> {
+        let h = self.joints.first()?;
+        self.physics
+            .multibody_joints
+            .get_mut_internal(*h)
+            .map(|(mb, _)| mb)
     }
 }
 
