@@ -113,6 +113,10 @@ impl Default for ZmpCompliance {
     }
 }
 
+fn half() -> f64 {
+    0.5
+}
+
 /// The ZMP walk's parameters.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -130,6 +134,17 @@ pub struct ZmpParams {
     /// Fraction of the single support at its start and at its end in which the swing foot only lifts / lands,
     /// without moving over the ground [1].
     pub swing_flat: f64,
+    /// When the swing foot's lift peaks, as a fraction of the single support (0.5 in a file without it: the
+    /// symmetric `foot_height sin²(π τ)`) [1].
+    #[serde(default = "half")]
+    pub swing_peak: f64,
+    /// How fast the swing foot leaves the ground: the rise to the peak is `(1 − a) s² + a s`, `s = sin(π u / 2)`
+    /// of the rise's fraction `u`, from at rest (`a = 0`, in a file without it) through the peak's mean speed at
+    /// once (`a = 1`) to twice that (`a = 2`; beyond it the rise would overshoot the peak), so that the goals
+    /// pull the foot off the floor before the stance leg's sag lets it down again; the descent is always
+    /// `sin²`, landing at rest [1].
+    #[serde(default)]
+    pub swing_lift_off: f64,
     /// Forward lean of the chest [rad].
     pub torso_pitch: f64,
     /// ZMP target forward of the sole frame's origin [m].
@@ -147,6 +162,12 @@ pub struct ZmpParams {
     /// less one control period; 0 in a file without it) [s].
     #[serde(default)]
     pub zmp_lead: f64,
+    /// How far ahead of the cart the chest is placed: the whole-body centre of mass goes where the preview
+    /// controller's cart will be this long from now (its own prediction, along the ZMP reference), while the
+    /// feet keep their timing, so that the body, which lags its goals through the servos, sways in time with
+    /// the steps (0 in a file without it; whole control periods, at most a step) [s].
+    #[serde(default)]
+    pub com_lead: f64,
     /// Largest step forward, per step [m].
     pub max_step_forward: f64,
     /// Largest step backward, per step (positive) [m].
@@ -189,19 +210,22 @@ impl ZmpParams {
 
     /// The parameter names as `zmp.toml` writes them (tables dotted: `preview.horizon`, `balance.knee`), with
     /// their SI units.
-    pub const NAMES: [(&'static str, &'static str); 31] = [
+    pub const NAMES: [(&'static str, &'static str); 34] = [
         ("step_period", "s"),
         ("dsp_ratio", ""),
         ("com_height", "m"),
         ("foot_separation", "m"),
         ("foot_height", "m"),
         ("swing_flat", ""),
+        ("swing_peak", ""),
+        ("swing_lift_off", ""),
         ("torso_pitch", "rad"),
         ("zmp_x", "m"),
         ("zmp_y", "m"),
         ("shift_time", "s"),
         ("start_delay", "s"),
         ("zmp_lead", "s"),
+        ("com_lead", "s"),
         ("max_step_forward", "m"),
         ("max_step_backward", "m"),
         ("max_step_side", "m"),
@@ -231,12 +255,15 @@ impl ZmpParams {
             "foot_separation" => &mut self.foot_separation,
             "foot_height" => &mut self.foot_height,
             "swing_flat" => &mut self.swing_flat,
+            "swing_peak" => &mut self.swing_peak,
+            "swing_lift_off" => &mut self.swing_lift_off,
             "torso_pitch" => &mut self.torso_pitch,
             "zmp_x" => &mut self.zmp_x,
             "zmp_y" => &mut self.zmp_y,
             "shift_time" => &mut self.shift_time,
             "start_delay" => &mut self.start_delay,
             "zmp_lead" => &mut self.zmp_lead,
+            "com_lead" => &mut self.com_lead,
             "max_step_forward" => &mut self.max_step_forward,
             "max_step_backward" => &mut self.max_step_backward,
             "max_step_side" => &mut self.max_step_side,
@@ -293,7 +320,7 @@ impl ZmpParams {
         let nonneg = |v: f64| v.is_finite() && v >= 0.0;
         let finite = |v: f64| v.is_finite();
         let cp = &self.compliance;
-        let checks: [(&str, f64, &'static str, bool, &str); 31] = [
+        let checks: [(&str, f64, &'static str, bool, &str); 34] = [
             (
                 "step_period",
                 self.step_period,
@@ -337,6 +364,20 @@ impl ZmpParams {
                 "must be in [0, 0.5)",
             ),
             (
+                "swing_peak",
+                self.swing_peak,
+                "",
+                self.swing_peak > 0.0 && self.swing_peak < 1.0,
+                "must be in (0, 1)",
+            ),
+            (
+                "swing_lift_off",
+                self.swing_lift_off,
+                "",
+                (0.0..=2.0).contains(&self.swing_lift_off),
+                "must be in [0, 2]",
+            ),
+            (
                 "torso_pitch",
                 self.torso_pitch,
                 "rad",
@@ -377,6 +418,13 @@ impl ZmpParams {
                 "s",
                 nonneg(self.zmp_lead),
                 "must be >= 0",
+            ),
+            (
+                "com_lead",
+                self.com_lead,
+                "s",
+                nonneg(self.com_lead) && self.com_lead <= self.step_period,
+                "must be in [0, step_period]",
             ),
             (
                 "max_step_forward",

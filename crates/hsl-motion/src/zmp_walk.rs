@@ -16,13 +16,19 @@
 //! only move the cart by first moving the other way, and the delay lets the preview do that within the
 //! feet), and a stop ends with the feet side by side and the ZMP shifted back between them.
 //!
+//! Lead of the body: with `com_lead` the chest places the centre of mass where the cart will be that long
+//! from now (the preview controller's own prediction along the reference), the feet on their own timing: the
+//! simulated body lags its goals by about 50 ms through the servos (its lateral sway measured against the
+//! plan's), and the weight then reaches the stance foot after the other foot was to lift.
+//!
 //! Compliance compensation: each leg goal gets `gain · τ / K` added, `τ` the torque its servo must apply to
 //! carry the planned quasi-static load ([`BodyModel::leg_load_torques`]: the planned ground force `M (g + a)`
 //! at the planned ZMP, shared between the feet in double support, and the legs' weight), `K` the servo's
 //! stiffness at its gains (`[compliance]` of `zmp.toml`), so that the joints sag to where the plan has them.
 //!
-//! Swing foot: it lifts and lands vertically (`foot_height sin²(π τ)`), and moves over the ground on a
-//! minimum-jerk profile in the middle `1 − 2 swing_flat` of the single support, so it lands without sliding.
+//! Swing foot: it lifts and lands vertically (by default `foot_height sin²(π τ)`; `swing_peak` moves the
+//! peak, `swing_lift_off` makes it leave the floor at speed), and moves over the ground on a minimum-jerk
+//! profile in the middle `1 − 2 swing_flat` of the single support, so it lands without sliding.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -45,8 +51,12 @@ use crate::zmp_params::ZmpParams;
 const MAX_FUTURE: usize = 32;
 /// Time over which the compliance compensation ramps in after the init blend [s].
 const COMPLIANCE_RAMP: f64 = 0.5;
-/// Whole-body centre-of-mass corrections of the chest position per tick.
-const COM_ITERATIONS: usize = 2;
+/// Fewest and most whole-body centre-of-mass corrections of the chest position per tick: more while the
+/// centre of mass in the chest frame still moves by more than [`COM_TOLERANCE`] (a swing foot leaving the
+/// floor at speed moves it fast).
+const COM_ITERATIONS: (usize, usize) = (2, 6);
+/// Change of the centre of mass in the chest frame below which the chest position has converged [m].
+const COM_TOLERANCE: f64 = 2e-5;
 
 /// A footprint: which foot, its sole frame on the ground, and the body pose it was placed from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -135,6 +145,8 @@ pub struct ZmpWalk {
     delay: u32,
     /// The last ticks of the double support with the ZMP reference already on the next stance foot.
     lead: u32,
+    /// Ticks ahead of the cart at which the chest places the centre of mass (`com_lead`).
+    com_lead: u32,
     ready: [f64; NUM_JOINTS],
     ready_core: Core,
 }
@@ -227,6 +239,7 @@ impl ZmpWalk {
         let shift = ticks(params.shift_time);
         let delay = (params.start_delay / dt).round() as u32;
         let lead = ((params.zmp_lead / dt).round() as u32).min(ds.saturating_sub(1));
+        let com_lead = (params.com_lead / dt).round() as u32;
         let n = ticks(params.preview.horizon) as usize;
         if n / (ss + ds) as usize + 4 > MAX_FUTURE {
             return Err(MotionError::InvalidParam {
@@ -264,6 +277,7 @@ impl ZmpWalk {
             shift,
             delay,
             lead,
+            com_lead,
             ready: [0.0; NUM_JOINTS],
             ready_core: Core {
                 blend: None,
@@ -389,7 +403,8 @@ impl ZmpWalk {
 
     /// A state standing in the walk-ready pose.
     pub fn new_state(&self) -> ZmpState {
-        let n = self.preview.horizon() + 1;
+        // the reference reaches `com_lead` ticks beyond the horizon, for the prediction of the cart
+        let n = self.preview.horizon() + 1 + self.com_lead as usize;
         ZmpState {
             core: self.ready_core,
             frames: vec![IsometryMatrix3::identity(); self.body.frame_count()],
@@ -625,8 +640,23 @@ impl ZmpWalk {
             lerp(from.y, to.y, s),
             wrap(from.yaw + s * wrap(to.yaw - from.yaw)),
         );
-        let lift = (PI * tau).sin();
-        (p, self.params.foot_height * lift * lift)
+        (p, self.params.foot_height * self.lift_profile(tau))
+    }
+
+    /// The swing foot's lift as a fraction of `foot_height` at the fraction `tau` of the single support: a rise
+    /// to 1 at `swing_peak` (from at rest, `sin²`, or leaving at speed, [`ZmpParams::swing_lift_off`]), then a
+    /// `sin²` descent landing at rest. The defaults (0.5, 0) are `sin²(π τ)`.
+    fn lift_profile(&self, tau: f64) -> f64 {
+        let peak = self.params.swing_peak;
+        let quarter = |u: f64| (0.5 * PI * u.clamp(0.0, 1.0)).sin();
+        if tau < peak {
+            let r = quarter(tau / peak);
+            let a = self.params.swing_lift_off;
+            (1.0 - a) * r * r + a * r
+        } else {
+            let r = quarter((1.0 - tau) / (1.0 - peak));
+            r * r
+        }
     }
 
     /// The chest pose placing the whole-body COM (at `c.com_in_chest`) at `com_xy` and the cart's height, its
@@ -738,7 +768,14 @@ impl ZmpWalk {
         let ns = w.n;
         let [rx, ry] = &mut state.reference;
         ZmpWalk::fill_reference(&segs[..ns], rx, ry);
-        let com_xy = (c.cart[0].x[0], c.cart[1].x[0]);
+        // where the cart will be `com_lead` ticks from now, along the reference (the cart now without a lead)
+        let mut ahead = c.cart;
+        for i in 0..self.com_lead as usize {
+            for (axis, r) in [&*rx, &*ry].into_iter().enumerate() {
+                self.preview.step(&mut ahead[axis], &r[i..]);
+            }
+        }
+        let com_xy = (ahead[0].x[0], ahead[1].x[0]);
         let zmp = Vector3::new(
             self.preview.zmp(&c.cart[0]),
             self.preview.zmp(&c.cart[1]),
@@ -778,7 +815,7 @@ impl ZmpWalk {
         let mut soles = odom_from_sole;
         let mut odom_from_chest = IsometryMatrix3::identity();
         let mut legs = [crate::LegStatus::Ok; 2];
-        for _ in 0..COM_ITERATIONS {
+        for k in 0..COM_ITERATIONS.1 {
             odom_from_chest = self.chest_pose(&c, com_xy, &odom_from_sole);
             let inv = odom_from_chest.inverse();
             soles = [inv * odom_from_sole[0], inv * odom_from_sole[1]];
@@ -787,7 +824,12 @@ impl ZmpWalk {
             let left_ahead = soles[1].translation.x - soles[0].translation.x;
             let phi = self.params.arm_swing_gain * left_ahead / 2.0;
             set_posture(&self.body, &self.settings, &self.signs.arm, phi, &mut q);
-            c.com_in_chest = self.body.com_in_chest(&q, &mut state.frames)?;
+            let com = self.body.com_in_chest(&q, &mut state.frames)?;
+            let moved = (com - c.com_in_chest).norm();
+            c.com_in_chest = com;
+            if k + 1 >= COM_ITERATIONS.0 && moved < COM_TOLERANCE {
+                break;
+            }
         }
         let mut offsets = [0.0; NUM_JOINTS];
         c.compliance_in = (c.compliance_in + dt / COMPLIANCE_RAMP).min(1.0);
@@ -949,6 +991,103 @@ impl ZmpWalk {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::balance::SensorReading;
+
+    fn walk_with(p: ZmpParams) -> ZmpWalk {
+        ZmpWalk::new(
+            Arc::new(BodyModel::builtin().unwrap()),
+            p,
+            WalkSettings::builtin(),
+        )
+        .unwrap()
+    }
+
+    /// The defaults are the symmetric `sin²(π τ)`; the built-in lift leaves the floor at `swing_lift_off`
+    /// times the rise's mean speed, rises monotonically to exactly 1 at `swing_peak`, never beyond, and lands
+    /// at rest.
+    #[test]
+    fn the_lift_profile_peaks_where_asked_leaves_at_speed_and_lands_at_rest() {
+        let mut p = ZmpParams::builtin();
+        p.swing_peak = 0.5;
+        p.swing_lift_off = 0.0;
+        let w = walk_with(p);
+        for i in 0..=100 {
+            let tau = f64::from(i) / 100.0;
+            let s = (PI * tau).sin();
+            assert!((w.lift_profile(tau) - s * s).abs() < 1e-12, "{tau}");
+        }
+        for (peak, a) in [(0.5, 2.0), (0.6, 1.0), (0.4, 0.5)] {
+            let mut p = ZmpParams::builtin();
+            p.swing_peak = peak;
+            p.swing_lift_off = a;
+            let w = walk_with(p);
+            let h = 1e-6;
+            assert!(w.lift_profile(0.0).abs() < 1e-15);
+            assert!((w.lift_profile(peak) - 1.0).abs() < 1e-12);
+            // the rise's mean speed is 1 / peak (per unit of tau)
+            let slope0 = w.lift_profile(h) / h;
+            let expect = a * 0.5 * PI / peak;
+            assert!(
+                (slope0 - expect).abs() < 1e-3 * expect.max(1.0),
+                "{peak} {a}: {slope0}"
+            );
+            let slope1 = (w.lift_profile(1.0) - w.lift_profile(1.0 - h)) / h;
+            assert!(slope1.abs() < 1e-4, "lands at {slope1}");
+            let mut prev = 0.0;
+            for i in 1..=1000 {
+                let tau = f64::from(i) / 1000.0;
+                let f = w.lift_profile(tau);
+                assert!(f <= 1.0 + 1e-12, "{peak} {a}: {f} at {tau}");
+                if tau <= peak {
+                    assert!(f >= prev - 1e-12, "{peak} {a}: falls at {tau}");
+                } else {
+                    assert!(f <= prev + 1e-12, "{peak} {a}: rises at {tau}");
+                }
+                prev = f;
+            }
+        }
+    }
+
+    /// With `com_lead` the centre of mass is placed where it is `com_lead` later without it (under a steady
+    /// command the cart's prediction is exact), and the feet keep their timing.
+    #[test]
+    fn com_lead_places_the_com_where_the_cart_will_be_and_keeps_the_steps() {
+        let mut p = ZmpParams::builtin();
+        p.com_lead = 0.0;
+        let now = walk_with(p.clone());
+        p.com_lead = 0.024;
+        let ahead = walk_with(p);
+        let d = 3;
+        let input = TickInput {
+            dt: 0.008,
+            command: WalkCommand::walk(0.3, 0.05, 0.2),
+            sensors: SensorReading::default(),
+        };
+        let run = |w: &ZmpWalk| {
+            let mut s = w.new_state();
+            let mut out = MotionOutput::default();
+            (0..600)
+                .map(|_| {
+                    w.tick(&mut s, &input, &mut out).unwrap();
+                    (out.com, out.support, out.odom_from_sole)
+                })
+                .collect::<Vec<_>>()
+        };
+        let (a, b) = (run(&now), run(&ahead));
+        let (mut worst, mut moved) = (0.0f64, 0.0f64);
+        for k in 0..a.len() - d {
+            assert_eq!(a[k].1, b[k].1, "tick {k}: the support changed");
+            for side in 0..2 {
+                let e = (a[k].2[side].translation.vector - b[k].2[side].translation.vector).norm();
+                assert!(e < 1e-9, "tick {k}: sole {side} moved by {e} m");
+            }
+            let e = (b[k].0 - a[k + d].0).xy().norm();
+            worst = worst.max(e);
+            moved = moved.max((b[k].0 - a[k].0).xy().norm());
+        }
+        assert!(worst < 2e-4, "the led COM is {worst} m from the later one");
+        assert!(moved > 5e-3, "the lead moved the COM by only {moved} m");
+    }
 
     /// Every step the planner makes from a command lies in the ellipsoid of the largest steps, and a command
     /// inside it is taken as it is.

@@ -402,12 +402,17 @@ fn zmp_walk_keeps_the_cart_table_zmp_in_the_support_polygon() {
 #[test]
 fn zmp_walk_whole_body_com_follows_the_cart() {
     // the cart's COM is where the ZMP preview wants the COM; the chest is placed so that the whole-body COM of
-    // the planned joint angles is there. Measured: the two agree within 2 mm while walking.
+    // the planned joint angles is there. Measured: the two agree within 13 mm while walking (2 mm with the swing
+    // foot rising from rest, `swing_lift_off = 0`; 83 mm leaving the floor at speed with two fixed COM
+    // iterations a tick).
     let w = Walker::builtin(Gait::Zmp).unwrap();
     let Walker::Zmp(z) = &w else { unreachable!() };
     let mut s = w.new_state();
     let mut out = MotionOutput::default();
-    let mut prev_zmp = None::<(f64, f64)>;
+    // with `com_lead` the chest places the COM where the cart will be that many ticks later
+    let lead = (z.params().com_lead / DT).round() as usize;
+    let mut zmps: Vec<(f64, f64)> = Vec::new();
+    let mut mb: Vec<(usize, (f64, f64))> = Vec::new();
     let mut worst = 0.0f64;
     let mut hist: Vec<nalgebra::Vector3<f64>> = Vec::new();
     for k in 0..2000 {
@@ -422,13 +427,17 @@ fn zmp_walk_whole_body_com_follows_the_cart() {
                 hist[n - 2].x - zc / 9.80665 * acc.x,
                 hist[n - 2].y - zc / 9.80665 * acc.y,
             );
-            if let Some(pz) = prev_zmp
-                && k > 200
-            {
-                worst = worst.max(((zmp_mb.0 - pz.0).powi(2) + (zmp_mb.1 - pz.1).powi(2)).sqrt());
+            // the multibody ZMP of tick k - 1, against the cart's ZMP `lead` ticks after it
+            if k > 200 {
+                mb.push((k - 1, zmp_mb));
             }
         }
-        prev_zmp = Some((out.zmp.x, out.zmp.y));
+        zmps.push((out.zmp.x, out.zmp.y));
+    }
+    for &(k, (x, y)) in &mb {
+        if let Some(pz) = zmps.get(k + lead) {
+            worst = worst.max(((x - pz.0).powi(2) + (y - pz.1).powi(2)).sqrt());
+        }
     }
     assert!(
         worst < 0.02,
