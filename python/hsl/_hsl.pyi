@@ -977,7 +977,7 @@ class WalkParams:
     shift_time: float  # [s]
     start_delay: float  # [s]
     zmp_lead: float  # ZMP reference on the next foot this long before the double support ends [s]
-    com_lead: float  # the chest places the COM where the cart will be this long from now [s]
+    com_lead: float  # the chest places the COM sideways where the cart will be this long from now [s]
     max_step_forward: float  # [m]
     max_step_backward: float  # [m]
     max_step_side: float  # [m]

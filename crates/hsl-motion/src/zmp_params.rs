@@ -162,10 +162,11 @@ pub struct ZmpParams {
     /// less one control period; 0 in a file without it) [s].
     #[serde(default)]
     pub zmp_lead: f64,
-    /// How far ahead of the cart the chest is placed: the whole-body centre of mass goes where the preview
-    /// controller's cart will be this long from now (its own prediction, along the ZMP reference), while the
-    /// feet keep their timing, so that the body, which lags its goals through the servos, sways in time with
-    /// the steps (0 in a file without it; whole control periods, at most a step) [s].
+    /// How far ahead of the cart the chest is placed sideways: across the chest's heading the whole-body
+    /// centre of mass goes where the preview controller's cart will be this long from now (its own
+    /// prediction, along the ZMP reference), while the feet keep their timing, so that the body, which lags
+    /// its goals through the servos, sways in time with the steps (0 in a file without it; whole control
+    /// periods, at most a step) [s].
     #[serde(default)]
     pub com_lead: f64,
     /// Largest step forward, per step [m].

@@ -16,10 +16,11 @@
 //! only move the cart by first moving the other way, and the delay lets the preview do that within the
 //! feet), and a stop ends with the feet side by side and the ZMP shifted back between them.
 //!
-//! Lead of the body: with `com_lead` the chest places the centre of mass where the cart will be that long
-//! from now (the preview controller's own prediction along the reference), the feet on their own timing: the
-//! simulated body lags its goals by about 50 ms through the servos (its lateral sway measured against the
-//! plan's), and the weight then reaches the stance foot after the other foot was to lift.
+//! Lead of the body: with `com_lead` the chest places the centre of mass, across its heading, where the cart
+//! will be that long from now (the preview controller's own prediction along the reference; fore and aft it
+//! stays on the cart), the feet on their own timing: the simulated body's sideways sway lags the plan's by
+//! about 50 ms through the servos, and the weight then reaches the stance foot after the other foot was to
+//! lift. (Led in both directions it walked the same but turned 3 % more in place and on random commands.)
 //!
 //! Compliance compensation: each leg goal gets `gain · τ / K` added, `τ` the torque its servo must apply to
 //! carry the planned quasi-static load ([`BodyModel::leg_load_torques`]: the planned ground force `M (g + a)`
@@ -768,14 +769,18 @@ impl ZmpWalk {
         let ns = w.n;
         let [rx, ry] = &mut state.reference;
         ZmpWalk::fill_reference(&segs[..ns], rx, ry);
-        // where the cart will be `com_lead` ticks from now, along the reference (the cart now without a lead)
-        let mut ahead = c.cart;
-        for i in 0..self.com_lead as usize {
-            for (axis, r) in [&*rx, &*ry].into_iter().enumerate() {
-                self.preview.step(&mut ahead[axis], &r[i..]);
+        // where the cart will be `com_lead` ticks from now along the reference, relative to now
+        let mut com_xy = (c.cart[0].x[0], c.cart[1].x[0]);
+        let mut led = (0.0, 0.0);
+        if self.com_lead > 0 {
+            let mut ahead = c.cart;
+            for i in 0..self.com_lead as usize {
+                for (axis, r) in [&*rx, &*ry].into_iter().enumerate() {
+                    self.preview.step(&mut ahead[axis], &r[i..]);
+                }
             }
+            led = (ahead[0].x[0] - com_xy.0, ahead[1].x[0] - com_xy.1);
         }
-        let com_xy = (ahead[0].x[0], ahead[1].x[0]);
         let zmp = Vector3::new(
             self.preview.zmp(&c.cart[0]),
             self.preview.zmp(&c.cart[1]),
@@ -810,6 +815,13 @@ impl ZmpWalk {
         let mut odom_from_sole = [IsometryMatrix3::identity(); 2];
         odom_from_sole[si] = feet_planar[0].to_iso();
         odom_from_sole[wi] = Translation3::new(0.0, 0.0, lift) * feet_planar[1].to_iso();
+        // the COM led sideways: across the chest's heading, the mean of the feet's (which turns smoothly)
+        if self.com_lead > 0 {
+            let (ya, yb) = (feet_planar[0].yaw, feet_planar[1].yaw);
+            let (sin, cos) = wrap(ya + 0.5 * wrap(yb - ya)).sin_cos();
+            let across = -sin * led.0 + cos * led.1;
+            com_xy = (com_xy.0 - sin * across, com_xy.1 + cos * across);
+        }
         // chest placed for the whole-body COM, refined with the new joint angles
         let mut q = c.q_ik;
         let mut soles = odom_from_sole;
@@ -1048,8 +1060,9 @@ mod tests {
         }
     }
 
-    /// With `com_lead` the centre of mass is placed where it is `com_lead` later without it (under a steady
-    /// command the cart's prediction is exact), and the feet keep their timing.
+    /// With `com_lead` the centre of mass is placed sideways where it is `com_lead` later without it (under a
+    /// steady command the cart's prediction is exact), fore and aft where it is now, and the feet keep their
+    /// timing.
     #[test]
     fn com_lead_places_the_com_where_the_cart_will_be_and_keeps_the_steps() {
         let mut p = ZmpParams::builtin();
@@ -1060,7 +1073,8 @@ mod tests {
         let d = 3;
         let input = TickInput {
             dt: 0.008,
-            command: WalkCommand::walk(0.3, 0.05, 0.2),
+            // no turn: the body heads along +x, sideways is y
+            command: WalkCommand::walk(0.3, 0.05, 0.0),
             sensors: SensorReading::default(),
         };
         let run = |w: &ZmpWalk| {
@@ -1081,11 +1095,15 @@ mod tests {
                 let e = (a[k].2[side].translation.vector - b[k].2[side].translation.vector).norm();
                 assert!(e < 1e-9, "tick {k}: sole {side} moved by {e} m");
             }
-            let e = (b[k].0 - a[k + d].0).xy().norm();
-            worst = worst.max(e);
-            moved = moved.max((b[k].0 - a[k].0).xy().norm());
+            worst = worst
+                .max((b[k].0.y - a[k + d].0.y).abs())
+                .max((b[k].0.x - a[k].0.x).abs());
+            moved = moved.max((b[k].0.y - a[k].0.y).abs());
         }
-        assert!(worst < 2e-4, "the led COM is {worst} m from the later one");
+        assert!(
+            worst < 2e-4,
+            "the led COM is {worst} m from the later one (sideways) or this one"
+        );
         assert!(moved > 5e-3, "the lead moved the COM by only {moved} m");
     }
 

@@ -402,16 +402,18 @@ fn zmp_walk_keeps_the_cart_table_zmp_in_the_support_polygon() {
 #[test]
 fn zmp_walk_whole_body_com_follows_the_cart() {
     // the cart's COM is where the ZMP preview wants the COM; the chest is placed so that the whole-body COM of
-    // the planned joint angles is there. Measured: the two agree within 13 mm while walking (2 mm with the swing
+    // the planned joint angles is there. Measured: the two agree within 15 mm while walking (2 mm with the swing
     // foot rising from rest, `swing_lift_off = 0`; 83 mm leaving the floor at speed with two fixed COM
     // iterations a tick).
     let w = Walker::builtin(Gait::Zmp).unwrap();
     let Walker::Zmp(z) = &w else { unreachable!() };
     let mut s = w.new_state();
     let mut out = MotionOutput::default();
-    // with `com_lead` the chest places the COM where the cart will be that many ticks later
+    // with `com_lead` the chest places the COM sideways (across its heading) where the cart will be that many
+    // ticks later
     let lead = (z.params().com_lead / DT).round() as usize;
     let mut zmps: Vec<(f64, f64)> = Vec::new();
+    let mut across: Vec<(f64, f64)> = Vec::new();
     let mut mb: Vec<(usize, (f64, f64))> = Vec::new();
     let mut worst = 0.0f64;
     let mut hist: Vec<nalgebra::Vector3<f64>> = Vec::new();
@@ -433,9 +435,16 @@ fn zmp_walk_whole_body_com_follows_the_cart() {
             }
         }
         zmps.push((out.zmp.x, out.zmp.y));
+        let fwd = out.odom_from_chest.rotation * nalgebra::Vector3::x();
+        let n = (-fwd.y, fwd.x);
+        let norm = (n.0 * n.0 + n.1 * n.1).sqrt();
+        across.push((n.0 / norm, n.1 / norm));
     }
     for &(k, (x, y)) in &mb {
-        if let Some(pz) = zmps.get(k + lead) {
+        if let Some(later) = zmps.get(k + lead) {
+            let (now, n) = (zmps[k], across[k]);
+            let s = (later.0 - now.0) * n.0 + (later.1 - now.1) * n.1;
+            let pz = (now.0 + s * n.0, now.1 + s * n.1);
             worst = worst.max(((x - pz.0).powi(2) + (y - pz.1).powi(2)).sqrt());
         }
     }
