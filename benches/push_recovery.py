@@ -2,10 +2,10 @@
 chest impulse [N s] a gait survives, sagittal (forward, backward) and lateral (left, right).
 
     python benches/push_recovery.py [--gait darwin|zmp] [--seeds 0 1 2] [--phases 4] [--iterations 6]
-                                    [--max-impulse 8]
+                                    [--max-impulse 8] [--walk-seconds 2] [--directions left right ...]
 
 Each trial: the built-in robot, the gait walking in place (``Walker(gait, balance=...)``, leg P 32, 3 s of
-settle, then 2 s of walking plus k/phases of a gait period (Darwin: ``period_time``; ZMP: two steps), so that
+settle, then 2 s (``--walk-seconds``) of walking plus k/phases of a gait period (Darwin: ``period_time``; ZMP: two steps), so that
 the push meets each support phase),
 an impulse on the chest at its COM in the world frame, then 3 s more; survived = no fall (the walk summary's
 fall detector: chest tilt > 45 deg or chest low). The largest surviving impulse is found by bisection over
@@ -39,12 +39,12 @@ def gait_period(walker: Walker) -> float:
 
 
 def survives(impulse: float, direction: tuple[float, float], balance: bool, seed: int, phase: float,
-             gait: str = "darwin") -> bool:
+             gait: str = "darwin", walk_seconds: float = 2.0) -> bool:
     sim = hsl.Sim(seed=seed)
     walker = Walker(gait, balance=balance)
     walker.command(0.0, 0.0, 0.0)
     walker.start()
-    t_push = 5.0 + phase * gait_period(walker)
+    t_push = 3.0 + walk_seconds + phase * gait_period(walker)
     walker.step(sim, int(round(t_push / sim.dt)))
     summary = walker.summary()
     if summary is not None and summary["fell_at"] is not None:
@@ -56,13 +56,13 @@ def survives(impulse: float, direction: tuple[float, float], balance: bool, seed
 
 
 def largest_survived(direction, balance: bool, seed: int, phase: float, hi: float, iterations: int,
-                     gait: str = "darwin") -> float:
+                     gait: str = "darwin", walk_seconds: float = 2.0) -> float:
     lo = 0.0
-    if survives(hi, direction, balance, seed, phase, gait):
+    if survives(hi, direction, balance, seed, phase, gait, walk_seconds):
         return hi
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
-        if survives(mid, direction, balance, seed, phase, gait):
+        if survives(mid, direction, balance, seed, phase, gait, walk_seconds):
             lo = mid
         else:
             hi = mid
@@ -76,17 +76,23 @@ def main() -> None:
     ap.add_argument("--phases", type=int, default=4)
     ap.add_argument("--iterations", type=int, default=6)
     ap.add_argument("--max-impulse", type=float, default=8.0)
+    ap.add_argument("--walk-seconds", type=float, default=2.0,
+                    help="walking before the push (plus the phase) [s]")
+    ap.add_argument("--directions", nargs="+", choices=list(DIRECTIONS), default=list(DIRECTIONS))
     a = ap.parse_args()
     if a.iterations < 1 or a.phases < 1 or not (a.max_impulse > 0 and np.isfinite(a.max_impulse)):
         ap.error("--iterations and --phases must be >= 1 and --max-impulse a finite value > 0 [N s]")
+    if not (a.walk_seconds >= 0 and np.isfinite(a.walk_seconds)):
+        ap.error("--walk-seconds must be a finite value >= 0 [s]")
     cases = [(s, k / a.phases) for s in a.seeds for k in range(a.phases)]
     print(f"gait {a.gait}")
     print(f"{'direction':<10} {'feedback on [N s]':>18} {'off [N s]':>10} {'on/off':>7}")
-    for name, d in DIRECTIONS.items():
-        on = statistics.median(largest_survived(d, True, s, p, a.max_impulse, a.iterations, a.gait)
-                               for s, p in cases)
-        off = statistics.median(largest_survived(d, False, s, p, a.max_impulse, a.iterations, a.gait)
-                                for s, p in cases)
+    for name in a.directions:
+        d = DIRECTIONS[name]
+        on = statistics.median(largest_survived(d, True, s, p, a.max_impulse, a.iterations, a.gait,
+                                                a.walk_seconds) for s, p in cases)
+        off = statistics.median(largest_survived(d, False, s, p, a.max_impulse, a.iterations, a.gait,
+                                                 a.walk_seconds) for s, p in cases)
         ratio = on / off if off > 0 else float("inf")
         print(f"{name:<10} {on:>18.2f} {off:>10.2f} {ratio:>7.2f}")
 

@@ -145,6 +145,11 @@ pub struct ZmpParams {
     /// `sin²`, landing at rest [1].
     #[serde(default)]
     pub swing_lift_off: f64,
+    /// Toe-up pitch of the swing sole at the top of the lift of a full step forward, in proportion to the lift
+    /// (level at lift-off and at touchdown) and to the step's share of `max_step_forward` (none stepping back
+    /// or in place; 0 in a file without it) [rad].
+    #[serde(default)]
+    pub swing_toe_up: f64,
     /// Forward lean of the chest [rad].
     pub torso_pitch: f64,
     /// ZMP target forward of the sole frame's origin [m].
@@ -211,7 +216,7 @@ impl ZmpParams {
 
     /// The parameter names as `zmp.toml` writes them (tables dotted: `preview.horizon`, `balance.knee`), with
     /// their SI units.
-    pub const NAMES: [(&'static str, &'static str); 34] = [
+    pub const NAMES: [(&'static str, &'static str); 35] = [
         ("step_period", "s"),
         ("dsp_ratio", ""),
         ("com_height", "m"),
@@ -220,6 +225,7 @@ impl ZmpParams {
         ("swing_flat", ""),
         ("swing_peak", ""),
         ("swing_lift_off", ""),
+        ("swing_toe_up", "rad"),
         ("torso_pitch", "rad"),
         ("zmp_x", "m"),
         ("zmp_y", "m"),
@@ -258,6 +264,7 @@ impl ZmpParams {
             "swing_flat" => &mut self.swing_flat,
             "swing_peak" => &mut self.swing_peak,
             "swing_lift_off" => &mut self.swing_lift_off,
+            "swing_toe_up" => &mut self.swing_toe_up,
             "torso_pitch" => &mut self.torso_pitch,
             "zmp_x" => &mut self.zmp_x,
             "zmp_y" => &mut self.zmp_y,
@@ -321,7 +328,7 @@ impl ZmpParams {
         let nonneg = |v: f64| v.is_finite() && v >= 0.0;
         let finite = |v: f64| v.is_finite();
         let cp = &self.compliance;
-        let checks: [(&str, f64, &'static str, bool, &str); 34] = [
+        let checks: [(&str, f64, &'static str, bool, &str); 35] = [
             (
                 "step_period",
                 self.step_period,
@@ -377,6 +384,13 @@ impl ZmpParams {
                 "",
                 (0.0..=2.0).contains(&self.swing_lift_off),
                 "must be in [0, 2]",
+            ),
+            (
+                "swing_toe_up",
+                self.swing_toe_up,
+                "rad",
+                self.swing_toe_up.is_finite() && self.swing_toe_up.abs() <= 0.5,
+                "must be in [-0.5, 0.5]",
             ),
             (
                 "torso_pitch",

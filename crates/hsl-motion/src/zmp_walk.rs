@@ -29,7 +29,8 @@
 //!
 //! Swing foot: it lifts and lands vertically (by default `foot_height sin²(π τ)`; `swing_peak` moves the
 //! peak, `swing_lift_off` makes it leave the floor at speed), and moves over the ground on a minimum-jerk
-//! profile in the middle `1 − 2 swing_flat` of the single support, so it lands without sliding.
+//! profile in the middle `1 − 2 swing_flat` of the single support, so it lands without sliding; with
+//! `swing_toe_up` its sole pitches toe up in proportion to the lift, against the lag of the ankle pitch servo.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -814,7 +815,18 @@ impl ZmpWalk {
         let (si, wi) = (c.support.side as usize, other(c.support.side) as usize);
         let mut odom_from_sole = [IsometryMatrix3::identity(); 2];
         odom_from_sole[si] = feet_planar[0].to_iso();
-        odom_from_sole[wi] = Translation3::new(0.0, 0.0, lift) * feet_planar[1].to_iso();
+        // the swing sole pitched toe up (about its own -y) in proportion to the lift and to how far forward
+        // the step goes (its share of the largest step forward; none stepping back or in place)
+        let toe_up = if self.params.foot_height > 0.0 && self.params.max_step_forward > 0.0 {
+            let step = c.support.body.relative(&c.next.body).x;
+            let forward = (step / self.params.max_step_forward).clamp(0.0, 1.0);
+            self.params.swing_toe_up * forward * lift / self.params.foot_height
+        } else {
+            0.0
+        };
+        odom_from_sole[wi] = Translation3::new(0.0, 0.0, lift)
+            * feet_planar[1].to_iso()
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), -toe_up);
         // the COM led sideways: across the chest's heading, the mean of the feet's (which turns smoothly)
         if self.com_lead > 0 {
             let (ya, yb) = (feet_planar[0].yaw, feet_planar[1].yaw);
@@ -1057,6 +1069,51 @@ mod tests {
                 }
                 prev = f;
             }
+        }
+    }
+
+    /// The swing sole pitches toe up by `swing_toe_up` times its share of the lift and the step's share of the
+    /// largest step forward, and stays level stepping back.
+    #[test]
+    fn the_swing_sole_pitches_toe_up_with_the_lift_on_forward_steps_only() {
+        let w = walk_with(ZmpParams::builtin());
+        let p = w.params().clone();
+        assert!(p.swing_toe_up > 0.0);
+        for (vx, share) in [(0.3, 0.3 * w.step_time() / p.max_step_forward), (-0.1, 0.0)] {
+            let input = TickInput {
+                dt: 0.008,
+                command: WalkCommand::walk(vx, 0.0, 0.0),
+                sensors: SensorReading::default(),
+            };
+            let mut s = w.new_state();
+            let mut out = MotionOutput::default();
+            let mut top = 0.0f64;
+            for k in 0..800 {
+                w.tick(&mut s, &input, &mut out).unwrap();
+                // past the command's acceleration limit: the steps are the steady ones
+                if k < 300 {
+                    continue;
+                }
+                let i = match out.support {
+                    Support::Right => 1,
+                    Support::Left => 0,
+                    Support::Double => continue,
+                };
+                let sole = &out.odom_from_sole[i];
+                let x = sole.rotation * Vector3::x();
+                let pitch = x.z.atan2(x.xy().norm());
+                let lift = sole.translation.z / p.foot_height;
+                let expect = p.swing_toe_up * share.min(1.0) * lift;
+                assert!(
+                    (pitch - expect).abs() < 1e-6,
+                    "{vx}: pitch {pitch} at lift {lift}"
+                );
+                top = top.max(pitch);
+            }
+            assert!(
+                share == 0.0 || top > 0.9 * p.swing_toe_up * share.min(1.0),
+                "{vx}: {top}"
+            );
         }
     }
 
