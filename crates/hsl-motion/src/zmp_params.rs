@@ -57,6 +57,16 @@ pub struct ZmpBalance {
     pub hip_roll: f64,
     /// Ankle roll offset per rad/s of roll rate [s].
     pub ankle_roll: f64,
+    /// Share of the knee and ankle pitch terms the swing leg gets in single support (1 in a file without it:
+    /// both legs, as the ROBOTIS module; the stance leg and both legs in double support always get them all).
+    /// The swing foot pitched with the sensed pitch rate and met the floor heel first, up to 65 ms early,
+    /// walking backwards [1].
+    #[serde(default = "one")]
+    pub swing_pitch: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// Compliance compensation of the ZMP walk: each leg goal is offset by `gain · τ / stiffness`, where `τ` is the
@@ -216,7 +226,7 @@ impl ZmpParams {
 
     /// The parameter names as `zmp.toml` writes them (tables dotted: `preview.horizon`, `balance.knee`), with
     /// their SI units.
-    pub const NAMES: [(&'static str, &'static str); 35] = [
+    pub const NAMES: [(&'static str, &'static str); 36] = [
         ("step_period", "s"),
         ("dsp_ratio", ""),
         ("com_height", "m"),
@@ -245,6 +255,7 @@ impl ZmpParams {
         ("balance.ankle_pitch", "s"),
         ("balance.hip_roll", "s"),
         ("balance.ankle_roll", "s"),
+        ("balance.swing_pitch", ""),
         ("compliance.gain", ""),
         ("compliance.hip_yaw", "N m/rad"),
         ("compliance.hip_roll", "N m/rad"),
@@ -284,6 +295,7 @@ impl ZmpParams {
             "balance.ankle_pitch" => &mut self.balance.ankle_pitch,
             "balance.hip_roll" => &mut self.balance.hip_roll,
             "balance.ankle_roll" => &mut self.balance.ankle_roll,
+            "balance.swing_pitch" => &mut self.balance.swing_pitch,
             "compliance.gain" => &mut self.compliance.gain,
             "compliance.hip_yaw" => &mut self.compliance.hip_yaw,
             "compliance.hip_roll" => &mut self.compliance.hip_roll,
@@ -328,7 +340,7 @@ impl ZmpParams {
         let nonneg = |v: f64| v.is_finite() && v >= 0.0;
         let finite = |v: f64| v.is_finite();
         let cp = &self.compliance;
-        let checks: [(&str, f64, &'static str, bool, &str); 35] = [
+        let checks: [(&str, f64, &'static str, bool, &str); 36] = [
             (
                 "step_period",
                 self.step_period,
@@ -526,6 +538,13 @@ impl ZmpParams {
                 "s",
                 finite(self.balance.ankle_roll),
                 "must be finite",
+            ),
+            (
+                "balance.swing_pitch",
+                self.balance.swing_pitch,
+                "",
+                (0.0..=1.0).contains(&self.balance.swing_pitch),
+                "must be in [0, 1]",
             ),
             (
                 "compliance.gain",

@@ -878,6 +878,14 @@ impl ZmpWalk {
         }
         if let Some((fb, rl)) = rates {
             add_balance(&self.body, &self.signs, &self.gains, fb, rl, &mut offsets);
+            // the swing leg keeps only `swing_pitch` of the knee and ankle pitch terms
+            if support != Support::Double {
+                let side = other(c.support.side);
+                let (j, s) = (self.body.leg_joints(side), &self.signs.leg[side as usize]);
+                let off = 1.0 - self.params.balance.swing_pitch;
+                offsets[j[3]] += off * s[3] * self.gains.knee * fb;
+                offsets[j[4]] += off * s[4] * self.gains.ankle_pitch * fb;
+            }
         }
         finish_goals(&self.body, &q, &offsets, out);
         out.chest_from_sole = soles;
@@ -1115,6 +1123,54 @@ mod tests {
                 "{vx}: {top}"
             );
         }
+    }
+
+    /// With `balance.swing_pitch = 0` the swing leg loses exactly its knee and ankle pitch feedback in single
+    /// support; the stance leg, the roll terms and double support keep theirs.
+    #[test]
+    fn swing_pitch_takes_the_pitch_feedback_off_the_swing_leg_only() {
+        let mut settings = WalkSettings::builtin();
+        settings.gyro_center = Some([512.0; 3]);
+        let walk = |w: f64| {
+            let mut p = ZmpParams::builtin();
+            p.balance.swing_pitch = w;
+            ZmpWalk::new(Arc::new(BodyModel::builtin().unwrap()), p, settings.clone()).unwrap()
+        };
+        let (all, stance) = (walk(1.0), walk(0.0));
+        let input = TickInput {
+            dt: 0.008,
+            command: WalkCommand::walk(0.2, 0.0, 0.0),
+            // a constant pitch and roll rate
+            sensors: SensorReading {
+                gyro_raw: Some([530, 500, 512]),
+            },
+        };
+        let (mut sa, mut sb) = (all.new_state(), stance.new_state());
+        let (mut a, mut b) = (MotionOutput::default(), MotionOutput::default());
+        let (mut single, mut double) = (0, 0);
+        for _ in 0..400 {
+            all.tick(&mut sa, &input, &mut a).unwrap();
+            stance.tick(&mut sb, &input, &mut b).unwrap();
+            assert_eq!(a.support, b.support);
+            let swing = match a.support {
+                Support::Right => Some(Side::Left),
+                Support::Left => Some(Side::Right),
+                Support::Double => None,
+            };
+            for side in [Side::Right, Side::Left] {
+                for (k, &j) in all.body().leg_joints(side).iter().enumerate() {
+                    let d = b.joint_offsets[j] - a.joint_offsets[j];
+                    if swing == Some(side) && (k == 3 || k == 4) {
+                        assert!(d.abs() > 1e-4, "{side:?} joint {k}: {d}");
+                        single += 1;
+                    } else {
+                        assert!(d.abs() < 1e-12, "{side:?} joint {k}: {d}");
+                        double += (swing.is_none()) as usize;
+                    }
+                }
+            }
+        }
+        assert!(single > 100 && double > 100, "{single} {double}");
     }
 
     /// With `com_lead` the centre of mass is placed sideways where it is `com_lead` later without it (under a
