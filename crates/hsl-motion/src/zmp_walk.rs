@@ -16,13 +16,21 @@
 //! only move the cart by first moving the other way, and the delay lets the preview do that within the
 //! feet), and a stop ends with the feet side by side and the ZMP shifted back between them.
 //!
+//! Lead of the body: with `com_lead` the chest places the centre of mass, across its heading, where the cart
+//! will be that long from now (the preview controller's own prediction along the reference; fore and aft it
+//! stays on the cart), the feet on their own timing: the simulated body's sideways sway lags the plan's by
+//! about 50 ms through the servos, and the weight then reaches the stance foot after the other foot was to
+//! lift. (Led in both directions it walked the same but turned 3 % more in place and on random commands.)
+//!
 //! Compliance compensation: each leg goal gets `gain · τ / K` added, `τ` the torque its servo must apply to
 //! carry the planned quasi-static load ([`BodyModel::leg_load_torques`]: the planned ground force `M (g + a)`
 //! at the planned ZMP, shared between the feet in double support, and the legs' weight), `K` the servo's
 //! stiffness at its gains (`[compliance]` of `zmp.toml`), so that the joints sag to where the plan has them.
 //!
-//! Swing foot: it lifts and lands vertically (`foot_height sin²(π τ)`), and moves over the ground on a
-//! minimum-jerk profile in the middle `1 − 2 swing_flat` of the single support, so it lands without sliding.
+//! Swing foot: it lifts and lands vertically (by default `foot_height sin²(π τ)`; `swing_peak` moves the
+//! peak, `swing_lift_off` makes it leave the floor at speed), and moves over the ground on a minimum-jerk
+//! profile in the middle `1 − 2 swing_flat` of the single support, so it lands without sliding; with
+//! `swing_toe_up` its sole pitches toe up in proportion to the lift, against the lag of the ankle pitch servo.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -45,8 +53,12 @@ use crate::zmp_params::ZmpParams;
 const MAX_FUTURE: usize = 32;
 /// Time over which the compliance compensation ramps in after the init blend [s].
 const COMPLIANCE_RAMP: f64 = 0.5;
-/// Whole-body centre-of-mass corrections of the chest position per tick.
-const COM_ITERATIONS: usize = 2;
+/// Fewest and most whole-body centre-of-mass corrections of the chest position per tick: more while the
+/// centre of mass in the chest frame still moves by more than [`COM_TOLERANCE`] (a swing foot leaving the
+/// floor at speed moves it fast).
+const COM_ITERATIONS: (usize, usize) = (2, 6);
+/// Change of the centre of mass in the chest frame below which the chest position has converged [m].
+const COM_TOLERANCE: f64 = 2e-5;
 
 /// A footprint: which foot, its sole frame on the ground, and the body pose it was placed from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -135,6 +147,8 @@ pub struct ZmpWalk {
     delay: u32,
     /// The last ticks of the double support with the ZMP reference already on the next stance foot.
     lead: u32,
+    /// Ticks ahead of the cart at which the chest places the centre of mass (`com_lead`).
+    com_lead: u32,
     ready: [f64; NUM_JOINTS],
     ready_core: Core,
 }
@@ -227,6 +241,7 @@ impl ZmpWalk {
         let shift = ticks(params.shift_time);
         let delay = (params.start_delay / dt).round() as u32;
         let lead = ((params.zmp_lead / dt).round() as u32).min(ds.saturating_sub(1));
+        let com_lead = (params.com_lead / dt).round() as u32;
         let n = ticks(params.preview.horizon) as usize;
         if n / (ss + ds) as usize + 4 > MAX_FUTURE {
             return Err(MotionError::InvalidParam {
@@ -264,6 +279,7 @@ impl ZmpWalk {
             shift,
             delay,
             lead,
+            com_lead,
             ready: [0.0; NUM_JOINTS],
             ready_core: Core {
                 blend: None,
@@ -389,7 +405,8 @@ impl ZmpWalk {
 
     /// A state standing in the walk-ready pose.
     pub fn new_state(&self) -> ZmpState {
-        let n = self.preview.horizon() + 1;
+        // the reference reaches `com_lead` ticks beyond the horizon, for the prediction of the cart
+        let n = self.preview.horizon() + 1 + self.com_lead as usize;
         ZmpState {
             core: self.ready_core,
             frames: vec![IsometryMatrix3::identity(); self.body.frame_count()],
@@ -625,8 +642,23 @@ impl ZmpWalk {
             lerp(from.y, to.y, s),
             wrap(from.yaw + s * wrap(to.yaw - from.yaw)),
         );
-        let lift = (PI * tau).sin();
-        (p, self.params.foot_height * lift * lift)
+        (p, self.params.foot_height * self.lift_profile(tau))
+    }
+
+    /// The swing foot's lift as a fraction of `foot_height` at the fraction `tau` of the single support: a rise
+    /// to 1 at `swing_peak` (from at rest, `sin²`, or leaving at speed, [`ZmpParams::swing_lift_off`]), then a
+    /// `sin²` descent landing at rest. The defaults (0.5, 0) are `sin²(π τ)`.
+    fn lift_profile(&self, tau: f64) -> f64 {
+        let peak = self.params.swing_peak;
+        let quarter = |u: f64| (0.5 * PI * u.clamp(0.0, 1.0)).sin();
+        if tau < peak {
+            let r = quarter(tau / peak);
+            let a = self.params.swing_lift_off;
+            (1.0 - a) * r * r + a * r
+        } else {
+            let r = quarter((1.0 - tau) / (1.0 - peak));
+            r * r
+        }
     }
 
     /// The chest pose placing the whole-body COM (at `c.com_in_chest`) at `com_xy` and the cart's height, its
@@ -738,7 +770,18 @@ impl ZmpWalk {
         let ns = w.n;
         let [rx, ry] = &mut state.reference;
         ZmpWalk::fill_reference(&segs[..ns], rx, ry);
-        let com_xy = (c.cart[0].x[0], c.cart[1].x[0]);
+        // where the cart will be `com_lead` ticks from now along the reference, relative to now
+        let mut com_xy = (c.cart[0].x[0], c.cart[1].x[0]);
+        let mut led = (0.0, 0.0);
+        if self.com_lead > 0 {
+            let mut ahead = c.cart;
+            for i in 0..self.com_lead as usize {
+                for (axis, r) in [&*rx, &*ry].into_iter().enumerate() {
+                    self.preview.step(&mut ahead[axis], &r[i..]);
+                }
+            }
+            led = (ahead[0].x[0] - com_xy.0, ahead[1].x[0] - com_xy.1);
+        }
         let zmp = Vector3::new(
             self.preview.zmp(&c.cart[0]),
             self.preview.zmp(&c.cart[1]),
@@ -772,13 +815,31 @@ impl ZmpWalk {
         let (si, wi) = (c.support.side as usize, other(c.support.side) as usize);
         let mut odom_from_sole = [IsometryMatrix3::identity(); 2];
         odom_from_sole[si] = feet_planar[0].to_iso();
-        odom_from_sole[wi] = Translation3::new(0.0, 0.0, lift) * feet_planar[1].to_iso();
+        // the swing sole pitched toe up (about its own -y) in proportion to the lift and to how far forward
+        // the step goes (its share of the largest step forward; none stepping back or in place)
+        let toe_up = if self.params.foot_height > 0.0 && self.params.max_step_forward > 0.0 {
+            let step = c.support.body.relative(&c.next.body).x;
+            let forward = (step / self.params.max_step_forward).clamp(0.0, 1.0);
+            self.params.swing_toe_up * forward * lift / self.params.foot_height
+        } else {
+            0.0
+        };
+        odom_from_sole[wi] = Translation3::new(0.0, 0.0, lift)
+            * feet_planar[1].to_iso()
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), -toe_up);
+        // the COM led sideways: across the chest's heading, the mean of the feet's (which turns smoothly)
+        if self.com_lead > 0 {
+            let (ya, yb) = (feet_planar[0].yaw, feet_planar[1].yaw);
+            let (sin, cos) = wrap(ya + 0.5 * wrap(yb - ya)).sin_cos();
+            let across = -sin * led.0 + cos * led.1;
+            com_xy = (com_xy.0 - sin * across, com_xy.1 + cos * across);
+        }
         // chest placed for the whole-body COM, refined with the new joint angles
         let mut q = c.q_ik;
         let mut soles = odom_from_sole;
         let mut odom_from_chest = IsometryMatrix3::identity();
         let mut legs = [crate::LegStatus::Ok; 2];
-        for _ in 0..COM_ITERATIONS {
+        for k in 0..COM_ITERATIONS.1 {
             odom_from_chest = self.chest_pose(&c, com_xy, &odom_from_sole);
             let inv = odom_from_chest.inverse();
             soles = [inv * odom_from_sole[0], inv * odom_from_sole[1]];
@@ -787,7 +848,12 @@ impl ZmpWalk {
             let left_ahead = soles[1].translation.x - soles[0].translation.x;
             let phi = self.params.arm_swing_gain * left_ahead / 2.0;
             set_posture(&self.body, &self.settings, &self.signs.arm, phi, &mut q);
-            c.com_in_chest = self.body.com_in_chest(&q, &mut state.frames)?;
+            let com = self.body.com_in_chest(&q, &mut state.frames)?;
+            let moved = (com - c.com_in_chest).norm();
+            c.com_in_chest = com;
+            if k + 1 >= COM_ITERATIONS.0 && moved < COM_TOLERANCE {
+                break;
+            }
         }
         let mut offsets = [0.0; NUM_JOINTS];
         c.compliance_in = (c.compliance_in + dt / COMPLIANCE_RAMP).min(1.0);
@@ -812,6 +878,14 @@ impl ZmpWalk {
         }
         if let Some((fb, rl)) = rates {
             add_balance(&self.body, &self.signs, &self.gains, fb, rl, &mut offsets);
+            // the swing leg keeps only `swing_pitch` of the knee and ankle pitch terms
+            if support != Support::Double {
+                let side = other(c.support.side);
+                let (j, s) = (self.body.leg_joints(side), &self.signs.leg[side as usize]);
+                let off = 1.0 - self.params.balance.swing_pitch;
+                offsets[j[3]] += off * s[3] * self.gains.knee * fb;
+                offsets[j[4]] += off * s[4] * self.gains.ankle_pitch * fb;
+            }
         }
         finish_goals(&self.body, &q, &offsets, out);
         out.chest_from_sole = soles;
@@ -949,6 +1023,202 @@ impl ZmpWalk {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::balance::SensorReading;
+
+    fn walk_with(p: ZmpParams) -> ZmpWalk {
+        ZmpWalk::new(
+            Arc::new(BodyModel::builtin().unwrap()),
+            p,
+            WalkSettings::builtin(),
+        )
+        .unwrap()
+    }
+
+    /// The defaults are the symmetric `sin²(π τ)`; the built-in lift leaves the floor at `swing_lift_off`
+    /// times the rise's mean speed, rises monotonically to exactly 1 at `swing_peak`, never beyond, and lands
+    /// at rest.
+    #[test]
+    fn the_lift_profile_peaks_where_asked_leaves_at_speed_and_lands_at_rest() {
+        let mut p = ZmpParams::builtin();
+        p.swing_peak = 0.5;
+        p.swing_lift_off = 0.0;
+        let w = walk_with(p);
+        for i in 0..=100 {
+            let tau = f64::from(i) / 100.0;
+            let s = (PI * tau).sin();
+            assert!((w.lift_profile(tau) - s * s).abs() < 1e-12, "{tau}");
+        }
+        for (peak, a) in [(0.5, 2.0), (0.6, 1.0), (0.4, 0.5)] {
+            let mut p = ZmpParams::builtin();
+            p.swing_peak = peak;
+            p.swing_lift_off = a;
+            let w = walk_with(p);
+            let h = 1e-6;
+            assert!(w.lift_profile(0.0).abs() < 1e-15);
+            assert!((w.lift_profile(peak) - 1.0).abs() < 1e-12);
+            // the rise's mean speed is 1 / peak (per unit of tau)
+            let slope0 = w.lift_profile(h) / h;
+            let expect = a * 0.5 * PI / peak;
+            assert!(
+                (slope0 - expect).abs() < 1e-3 * expect.max(1.0),
+                "{peak} {a}: {slope0}"
+            );
+            let slope1 = (w.lift_profile(1.0) - w.lift_profile(1.0 - h)) / h;
+            assert!(slope1.abs() < 1e-4, "lands at {slope1}");
+            let mut prev = 0.0;
+            for i in 1..=1000 {
+                let tau = f64::from(i) / 1000.0;
+                let f = w.lift_profile(tau);
+                assert!(f <= 1.0 + 1e-12, "{peak} {a}: {f} at {tau}");
+                if tau <= peak {
+                    assert!(f >= prev - 1e-12, "{peak} {a}: falls at {tau}");
+                } else {
+                    assert!(f <= prev + 1e-12, "{peak} {a}: rises at {tau}");
+                }
+                prev = f;
+            }
+        }
+    }
+
+    /// The swing sole pitches toe up by `swing_toe_up` times its share of the lift and the step's share of the
+    /// largest step forward, and stays level stepping back.
+    #[test]
+    fn the_swing_sole_pitches_toe_up_with_the_lift_on_forward_steps_only() {
+        let w = walk_with(ZmpParams::builtin());
+        let p = w.params().clone();
+        assert!(p.swing_toe_up > 0.0);
+        for (vx, share) in [(0.3, 0.3 * w.step_time() / p.max_step_forward), (-0.1, 0.0)] {
+            let input = TickInput {
+                dt: 0.008,
+                command: WalkCommand::walk(vx, 0.0, 0.0),
+                sensors: SensorReading::default(),
+            };
+            let mut s = w.new_state();
+            let mut out = MotionOutput::default();
+            let mut top = 0.0f64;
+            for k in 0..800 {
+                w.tick(&mut s, &input, &mut out).unwrap();
+                // past the command's acceleration limit: the steps are the steady ones
+                if k < 300 {
+                    continue;
+                }
+                let i = match out.support {
+                    Support::Right => 1,
+                    Support::Left => 0,
+                    Support::Double => continue,
+                };
+                let sole = &out.odom_from_sole[i];
+                let x = sole.rotation * Vector3::x();
+                let pitch = x.z.atan2(x.xy().norm());
+                let lift = sole.translation.z / p.foot_height;
+                let expect = p.swing_toe_up * share.min(1.0) * lift;
+                assert!(
+                    (pitch - expect).abs() < 1e-6,
+                    "{vx}: pitch {pitch} at lift {lift}"
+                );
+                top = top.max(pitch);
+            }
+            assert!(
+                share == 0.0 || top > 0.9 * p.swing_toe_up * share.min(1.0),
+                "{vx}: {top}"
+            );
+        }
+    }
+
+    /// With `balance.swing_pitch = 0` the swing leg loses exactly its knee and ankle pitch feedback in single
+    /// support; the stance leg, the roll terms and double support keep theirs.
+    #[test]
+    fn swing_pitch_takes_the_pitch_feedback_off_the_swing_leg_only() {
+        let mut settings = WalkSettings::builtin();
+        settings.gyro_center = Some([512.0; 3]);
+        let walk = |w: f64| {
+            let mut p = ZmpParams::builtin();
+            p.balance.swing_pitch = w;
+            ZmpWalk::new(Arc::new(BodyModel::builtin().unwrap()), p, settings.clone()).unwrap()
+        };
+        let (all, stance) = (walk(1.0), walk(0.0));
+        let input = TickInput {
+            dt: 0.008,
+            command: WalkCommand::walk(0.2, 0.0, 0.0),
+            // a constant pitch and roll rate
+            sensors: SensorReading {
+                gyro_raw: Some([530, 500, 512]),
+            },
+        };
+        let (mut sa, mut sb) = (all.new_state(), stance.new_state());
+        let (mut a, mut b) = (MotionOutput::default(), MotionOutput::default());
+        let (mut single, mut double) = (0, 0);
+        for _ in 0..400 {
+            all.tick(&mut sa, &input, &mut a).unwrap();
+            stance.tick(&mut sb, &input, &mut b).unwrap();
+            assert_eq!(a.support, b.support);
+            let swing = match a.support {
+                Support::Right => Some(Side::Left),
+                Support::Left => Some(Side::Right),
+                Support::Double => None,
+            };
+            for side in [Side::Right, Side::Left] {
+                for (k, &j) in all.body().leg_joints(side).iter().enumerate() {
+                    let d = b.joint_offsets[j] - a.joint_offsets[j];
+                    if swing == Some(side) && (k == 3 || k == 4) {
+                        assert!(d.abs() > 1e-4, "{side:?} joint {k}: {d}");
+                        single += 1;
+                    } else {
+                        assert!(d.abs() < 1e-12, "{side:?} joint {k}: {d}");
+                        double += (swing.is_none()) as usize;
+                    }
+                }
+            }
+        }
+        assert!(single > 100 && double > 100, "{single} {double}");
+    }
+
+    /// With `com_lead` the centre of mass is placed sideways where it is `com_lead` later without it (under a
+    /// steady command the cart's prediction is exact), fore and aft where it is now, and the feet keep their
+    /// timing.
+    #[test]
+    fn com_lead_places_the_com_where_the_cart_will_be_and_keeps_the_steps() {
+        let mut p = ZmpParams::builtin();
+        p.com_lead = 0.0;
+        let now = walk_with(p.clone());
+        p.com_lead = 0.024;
+        let ahead = walk_with(p);
+        let d = 3;
+        let input = TickInput {
+            dt: 0.008,
+            // no turn: the body heads along +x, sideways is y
+            command: WalkCommand::walk(0.3, 0.05, 0.0),
+            sensors: SensorReading::default(),
+        };
+        let run = |w: &ZmpWalk| {
+            let mut s = w.new_state();
+            let mut out = MotionOutput::default();
+            (0..600)
+                .map(|_| {
+                    w.tick(&mut s, &input, &mut out).unwrap();
+                    (out.com, out.support, out.odom_from_sole)
+                })
+                .collect::<Vec<_>>()
+        };
+        let (a, b) = (run(&now), run(&ahead));
+        let (mut worst, mut moved) = (0.0f64, 0.0f64);
+        for k in 0..a.len() - d {
+            assert_eq!(a[k].1, b[k].1, "tick {k}: the support changed");
+            for side in 0..2 {
+                let e = (a[k].2[side].translation.vector - b[k].2[side].translation.vector).norm();
+                assert!(e < 1e-9, "tick {k}: sole {side} moved by {e} m");
+            }
+            worst = worst
+                .max((b[k].0.y - a[k + d].0.y).abs())
+                .max((b[k].0.x - a[k].0.x).abs());
+            moved = moved.max((b[k].0.y - a[k].0.y).abs());
+        }
+        assert!(
+            worst < 2e-4,
+            "the led COM is {worst} m from the later one (sideways) or this one"
+        );
+        assert!(moved > 5e-3, "the lead moved the COM by only {moved} m");
+    }
 
     /// Every step the planner makes from a command lies in the ellipsoid of the largest steps, and a command
     /// inside it is taken as it is.
