@@ -423,17 +423,19 @@ class Viewer:
     (:class:`PoseBatch`: ``POSITION_TOLERANCE``, ``ANGLE_TOLERANCE``); the plots are redrawn every
     ``PLOT_PERIOD`` (0.25 s) in the same message window.
 
-    ``budget`` caps the share of the caller's time that drawing takes (default 0.05: 5 %): the viewer measures
+    ``budget`` caps the share of the caller's time that drawing takes (default 0.04: 4 %): the viewer measures
     what a frame costs (:attr:`frame_cost`, a running mean of its CPU time: the drawing thread's, and that of
     viser's server thread, which encodes and sends the frame's messages while the script steps; CPU time, not
     wall time, which on a shared machine holds whatever the OS gave other processes meanwhile) and draws no
     more often than ``cost / budget`` apart, so on a slow machine it lowers its frame rate rather than the
-    simulation's speed (``budget=None``: always ``rate``). ``benches/view_overhead.py`` measures what it costs
-    the simulation. Use it as a context manager or call :meth:`close`.
+    simulation's speed (``budget=None``: always ``rate``). What it costs the simulation in all is more than the
+    frames' own CPU time (the caches it shares, the messages' memory): 5.7 % of its CPU per step at 4 %
+    (``benches/view_overhead.py``), 9–12 % at 5 %, hence the default, under the 10 % a view may cost. Use it
+    as a context manager or call :meth:`close`.
     """
 
     def __init__(self, sim: Any, port: int = 8080, host: str = "127.0.0.1", rate: float = 30.0,
-                 plots: bool = True, window: float = 10.0, budget: Optional[float] = 0.05,
+                 plots: bool = True, window: float = 10.0, budget: Optional[float] = 0.04,
                  draw_without_page: bool = False) -> None:
         rate, window = _number("rate", rate), _number("window", window)
         budget = None if budget is None else _number("budget", budget)
