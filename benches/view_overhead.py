@@ -74,9 +74,9 @@ def make_stepper(sim: hsl.Sim, motion: str):
     return step
 
 
-def browser_cpu() -> float:
-    """CPU seconds used so far by every chromium process on this machine (/proc; 0 where unreadable)."""
-    tick, total = os.sysconf("SC_CLK_TCK"), 0.0
+def chromium_processes():
+    """(pid, the fields of /proc/PID/stat after its name) of every chromium process on this machine (those
+    that end while being read are left out)."""
     for pid in os.listdir("/proc"):
         if not pid.isdigit():
             continue
@@ -85,24 +85,23 @@ def browser_cpu() -> float:
                 stat = f.read()
         except OSError:
             continue
-        name, rest = stat[stat.index("(") + 1:stat.rindex(")")], stat[stat.rindex(")") + 2:].split()
+        name = stat[stat.index("(") + 1:stat.rindex(")")]
         if "chrom" in name or "headless" in name:
-            total += (int(rest[11]) + int(rest[12])) / tick  # utime, stime
-    return total
+            yield int(pid), stat[stat.rindex(")") + 2:].split()
+
+
+def browser_cpu() -> float:
+    """CPU seconds used so far by every chromium process on this machine (/proc; 0 where unreadable)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    return sum((int(rest[11]) + int(rest[12])) / tick for _, rest in chromium_processes())  # utime, stime
 
 
 def chromium_tids() -> list[int]:
     """Every thread of every chromium process on this machine (/proc)."""
     tids = []
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit():
-            continue
+    for pid, _ in chromium_processes():
         try:
-            with open(f"/proc/{pid}/stat") as f:
-                stat = f.read()
-            name = stat[stat.index("(") + 1:stat.rindex(")")]
-            if "chrom" in name or "headless" in name:
-                tids += [int(t) for t in os.listdir(f"/proc/{pid}/task")]
+            tids += [int(t) for t in os.listdir(f"/proc/{pid}/task")]
         except OSError:
             continue
     return tids

@@ -348,16 +348,12 @@ fn a_seed_gives_one_recording_byte_for_byte() {
     assert!(a != c, "another seed, the same bytes");
 }
 
-/// Mean |encoder - planned angle| of the stance leg's hip roll, knee and ankle roll over the single supports
-/// of a ZMP walk at 0.3 m/s (seed 1, 5 s), the plan being the inverse kinematics (`goals - joint_offsets`).
-fn zmp_stance_tracking(compliance_gain: f64) -> ([f64; 3], WalkSummary) {
-    use hsl_motion::{BodyModel, Support, WalkSettings, Walker, ZmpParams, ZmpWalk};
-    use std::sync::Arc;
-    let mut params = ZmpParams::builtin();
-    params.compliance.gain = compliance_gain;
+/// The built-in robot (seed 1) and a driver of the ZMP walk with `params`, commanded 0.3 m/s forward.
+fn zmp_walk_at_0_3(params: ZmpParams) -> (Sim, WalkDriver) {
+    use hsl_motion::{BodyModel, WalkSettings, Walker, ZmpWalk};
     let walker = Walker::Zmp(Box::new(
         ZmpWalk::new(
-            Arc::new(BodyModel::builtin().unwrap()),
+            std::sync::Arc::new(BodyModel::builtin().unwrap()),
             params,
             WalkSettings::builtin(),
         )
@@ -365,8 +361,17 @@ fn zmp_stance_tracking(compliance_gain: f64) -> ([f64; 3], WalkSummary) {
     ));
     let mut sim = Sim::builtin(1).unwrap();
     let schedule = CommandSchedule::constant(WalkCommand::walk(0.3, 0.0, 0.0));
-    let mut w =
-        WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
+    let w = WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
+    (sim, w)
+}
+
+/// Mean |encoder - planned angle| of the stance leg's hip roll, knee and ankle roll over the single supports
+/// of a ZMP walk at 0.3 m/s (seed 1, 5 s), the plan being the inverse kinematics (`goals - joint_offsets`).
+fn zmp_stance_tracking(compliance_gain: f64) -> ([f64; 3], WalkSummary) {
+    use hsl_motion::{BodyModel, Support};
+    let mut params = ZmpParams::builtin();
+    params.compliance.gain = compliance_gain;
+    let (mut sim, mut w) = zmp_walk_at_0_3(params);
     let idx = |name: &str| sim.model().joint_index(name).unwrap();
     // chain order hip roll, knee, ankle roll; engine index = ID - 1
     let joints = [
@@ -465,8 +470,6 @@ fn zmp_walks_1_m_backwards_without_falling() {
 /// from rest, `swing_lift_off = 0`, and level, `swing_toe_up = 0`; the chest on the cart, `com_lead = 0`;
 /// `zmp_lead = 0`), 5 s at 0.3 m/s.
 fn zmp_walk_with_timing(on: bool) -> WalkSummary {
-    use hsl_motion::{BodyModel, WalkSettings, Walker, ZmpWalk};
-    use std::sync::Arc;
     let mut params = ZmpParams::builtin();
     if !on {
         params.swing_lift_off = 0.0;
@@ -474,18 +477,7 @@ fn zmp_walk_with_timing(on: bool) -> WalkSummary {
         params.com_lead = 0.0;
         params.zmp_lead = 0.0;
     }
-    let walker = Walker::Zmp(Box::new(
-        ZmpWalk::new(
-            Arc::new(BodyModel::builtin().unwrap()),
-            params,
-            WalkSettings::builtin(),
-        )
-        .unwrap(),
-    ));
-    let mut sim = Sim::builtin(1).unwrap();
-    let schedule = CommandSchedule::constant(WalkCommand::walk(0.3, 0.0, 0.0));
-    let mut w =
-        WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
+    let (mut sim, mut w) = zmp_walk_at_0_3(params);
     w.run_for(&mut sim, 5.0).unwrap();
     w.summary(&sim)
 }
