@@ -122,3 +122,11 @@ def test_randomized_robot_files_scale_the_masses_and_the_friction(tmp_path):
     nominal.step(300)
     same.step(300)
     np.testing.assert_allclose(same.base_position, nominal.base_position, atol=1e-9)
+
+
+def test_the_task_arguments_are_keyword_only():
+    from hsl.envs.walk import WalkEnv
+
+    with pytest.raises(TypeError):
+        WalkEnv("darwin", 5.0)  # max_episode_seconds by position: refused, not taken for render_mode
+    assert WalkEnv("darwin", max_episode_seconds=5.0).task.max_steps == 125

@@ -198,8 +198,8 @@ class WalkVectorEnv(gym.vector.VectorEnv):
     between the VecSim's parallel steps (every 8 ms of simulated time); an env being reset (its robot built,
     posed and settled) is done on the calling thread.
 
-    Keyword arguments: ``num_envs``, ``threads`` (OS threads of the VecSim, default every core) and
-    :class:`hsl.envs.walk.WalkTask`'s (those of ``hsl/Walk-v0``).
+    Arguments: ``num_envs``, ``gait`` and, by keyword only, ``threads`` (OS threads of the VecSim, default every
+    core) and :class:`hsl.envs.walk.WalkTask`'s (those of ``hsl/Walk-v0``).
 
     Autoreset: ``AutoresetMode.NEXT_STEP``, as :class:`StandVectorEnv`. Info: ``time``, ``command``,
     ``velocity``, ``upright``, ``chest_height`` and ``latency_ticks`` per env with their ``_key`` masks
@@ -212,6 +212,7 @@ class WalkVectorEnv(gym.vector.VectorEnv):
         self,
         num_envs: int = 1,
         gait: str = "darwin",
+        *,
         threads: Optional[int] = None,
         render_mode: Optional[str] = None,
         **task: Any,

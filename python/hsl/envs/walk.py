@@ -278,15 +278,16 @@ class WalkEpisode:
 
 
 class WalkEnv(HslEnvMixin, gym.Env):
-    """Velocity-command following on the walking engine (see the module docstring). Its keyword arguments are
-    :class:`WalkTask`'s (``gait``, ``max_episode_seconds``, ``control_dt``, ``randomize``, ...) and the rendering's
-    (``render_mode``, ``width``, ``height``)."""
+    """Velocity-command following on the walking engine (see the module docstring). Its arguments are ``gait``
+    and, by keyword only, :class:`WalkTask`'s (``max_episode_seconds``, ``control_dt``, ``randomize``, ...) and
+    the rendering's (``render_mode``, ``width``, ``height``)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
 
     def __init__(
         self,
         gait: str = "darwin",
+        *,
         render_mode: Optional[str] = None,
         width: int = 320,
         height: int = 240,
