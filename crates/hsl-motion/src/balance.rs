@@ -191,12 +191,27 @@ pub fn add_balance(
     rl: f64,
     out: &mut [f64; NUM_JOINTS],
 ) {
+    add_balance_with_pitch_share(body, signs, gains, fb, rl, [1.0; 2], out);
+}
+
+/// [`add_balance`] with each leg's knee and ankle pitch terms scaled by its `pitch_share` (index [`Side`]
+/// as usize; 1 is the ROBOTIS module's, e.g. the ZMP walk's swing leg gets `balance.swing_pitch`).
+pub fn add_balance_with_pitch_share(
+    body: &BodyModel,
+    signs: &JointSigns,
+    gains: &BalanceGains,
+    fb: f64,
+    rl: f64,
+    pitch_share: [f64; 2],
+    out: &mut [f64; NUM_JOINTS],
+) {
     for side in [Side::Right, Side::Left] {
         let j = body.leg_joints(side);
         let s = &signs.leg[side as usize];
+        let w = pitch_share[side as usize];
         out[j[1]] += s[1] * gains.hip_roll * rl;
-        out[j[3]] -= s[3] * gains.knee * fb;
-        out[j[4]] -= s[4] * gains.ankle_pitch * fb;
+        out[j[3]] -= w * s[3] * gains.knee * fb;
+        out[j[4]] -= w * s[4] * gains.ankle_pitch * fb;
         out[j[5]] -= s[5] * gains.ankle_roll * rl;
     }
 }

@@ -84,7 +84,7 @@ pub mod zmp_walk;
 
 pub use balance::{
     BalanceGains, GYRO_CALIBRATION_MAX_SD, GYRO_CALIBRATION_WINDOW, GyroCalibration, JointSigns,
-    SensorReading, add_balance, feedback_rates,
+    SensorReading, add_balance, add_balance_with_pitch_share, feedback_rates,
 };
 pub use body_model::{
     BUILTIN_ROBOT_TOML, BUILTIN_URDF, BodyModel, GyroChannel, GyroLayout, MassPoint, SoleRect,

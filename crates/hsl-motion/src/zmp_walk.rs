@@ -38,7 +38,9 @@ use std::sync::Arc;
 use hsl_kin::{NUM_JOINTS, Side};
 use nalgebra::{IsometryMatrix3, Point3, Rotation3, Translation3, Vector3};
 
-use crate::balance::{BalanceGains, GyroCalibration, JointSigns, add_balance, sensed_rates};
+use crate::balance::{
+    BalanceGains, GyroCalibration, JointSigns, add_balance_with_pitch_share, sensed_rates,
+};
 use crate::body_model::BodyModel;
 use crate::command::{CommandFilter, WalkCommand};
 use crate::common::{InitBlend, Planar, check_input, finish_goals, set_posture, solve_legs, wrap};
@@ -877,15 +879,20 @@ impl ZmpWalk {
             )?;
         }
         if let Some((fb, rl)) = rates {
-            add_balance(&self.body, &self.signs, &self.gains, fb, rl, &mut offsets);
             // the swing leg keeps only `swing_pitch` of the knee and ankle pitch terms
+            let mut share = [1.0; 2];
             if support != Support::Double {
-                let side = other(c.support.side);
-                let (j, s) = (self.body.leg_joints(side), &self.signs.leg[side as usize]);
-                let off = 1.0 - self.params.balance.swing_pitch;
-                offsets[j[3]] += off * s[3] * self.gains.knee * fb;
-                offsets[j[4]] += off * s[4] * self.gains.ankle_pitch * fb;
+                share[other(c.support.side) as usize] = self.params.balance.swing_pitch;
             }
+            add_balance_with_pitch_share(
+                &self.body,
+                &self.signs,
+                &self.gains,
+                fb,
+                rl,
+                share,
+                &mut offsets,
+            );
         }
         finish_goals(&self.body, &q, &offsets, out);
         out.chest_from_sole = soles;

@@ -280,11 +280,7 @@ impl Sim {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.step_once())).map_err(
                 |payload| SimError::EngineFailure {
                     time,
-                    message: payload
-                        .downcast_ref::<&str>()
-                        .map(|s| s.to_string())
-                        .or_else(|| payload.downcast_ref::<String>().cloned())
-                        .unwrap_or_else(|| "a panic without a message".into()),
+                    message: crate::step_pool::panic_message(payload.as_ref()),
                 },
             )??;
         }

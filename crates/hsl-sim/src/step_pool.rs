@@ -150,7 +150,8 @@ impl Drop for StepPool {
     }
 }
 
-/// The message of a panic payload (`&str` or `String`), else a placeholder.
+/// The message of a panic payload (`&str` or `String`), else a placeholder (for [`crate::Sim::step`]'s
+/// engine failures and a batch's env panics).
 pub(crate) fn panic_message(payload: &(dyn Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()

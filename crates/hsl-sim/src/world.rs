@@ -31,29 +31,6 @@ pub struct World {
     pub rb_from_body: Vec<Pose>,
 }
 
-impl World {
-    /// One step of rapier's physics pipeline over every set (no hooks, no events): what [`crate::Sim`]
-    /// runs each substep after applying the servos' drives.
-    pub fn step_pipeline(&mut self) {
-        let w = &mut self.physics;
-        w.physics_pipeline.step(
-            w.gravity,
-            &w.integration_parameters,
-            &mut w.islands,
-            &mut w.broad_phase,
-            &mut w.narrow_phase,
-            &mut w.bodies,
-            &mut w.colliders,
-            &mut w.impulse_joints,
-            &mut w.multibody_joints,
-            &mut w.soft_bodies,
-            &mut w.ccd_solver,
-            &(),
-            &(),
-        );
-    }
-}
-
 /// The collision groups of the environment (the floor or turf, the goals, the ball): bit 31, meeting every
 /// body.
 pub(crate) fn environment_groups() -> InteractionGroups {
@@ -335,6 +312,27 @@ impl World {
     pub fn multibody(&self) -> Option<&Multibody> {
         let h = self.joints.first()?;
         self.physics.multibody_joints.get(*h).map(|(mb, _)| mb)
+    }
+
+    /// One step of rapier's physics pipeline over every set (no hooks, no events): what [`crate::Sim`]
+    /// runs each substep after applying the servos' drives.
+    pub fn step_pipeline(&mut self) {
+        let w = &mut self.physics;
+        w.physics_pipeline.step(
+            w.gravity,
+            &w.integration_parameters,
+            &mut w.islands,
+            &mut w.broad_phase,
+            &mut w.narrow_phase,
+            &mut w.bodies,
+            &mut w.colliders,
+            &mut w.impulse_joints,
+            &mut w.multibody_joints,
+            &mut w.soft_bodies,
+            &mut w.ccd_solver,
+            &(),
+            &(),
+        );
     }
 
     /// The robot's multibody, mutable. rapier then re-runs its forward kinematics at the next

@@ -265,10 +265,12 @@ class WalkVectorEnv(gym.vector.VectorEnv):
         self._autoreset[:] = False
         n = self.num_envs
         every = np.ones(n, dtype=bool)
-        info = self._info(every, np.zeros((n, 3)), np.zeros(n), ~every)
+        height = self.vsim.base_pose()[:, 2].copy()
+        info = self._info(every, np.zeros((n, 3)), np.zeros(n), ~every, height)
         return self._obs(), info
 
-    def _info(self, mask: np.ndarray, v: np.ndarray, up: np.ndarray, stepped: np.ndarray) -> dict:
+    def _info(self, mask: np.ndarray, v: np.ndarray, up: np.ndarray, stepped: np.ndarray,
+              height: np.ndarray) -> dict:
         vs = self.vsim
         assert vs is not None
         return {
@@ -280,7 +282,7 @@ class WalkVectorEnv(gym.vector.VectorEnv):
             "_velocity": stepped.copy(),
             "upright": up,
             "_upright": stepped.copy(),
-            "chest_height": vs.base_pose()[:, 2].copy(),
+            "chest_height": height,
             "_chest_height": mask.copy(),
             "latency_ticks": np.array([ep.latency for ep in self.episodes], dtype=np.int64),
             "_latency_ticks": mask.copy(),
@@ -326,7 +328,7 @@ class WalkVectorEnv(gym.vector.VectorEnv):
         terminated = stepped & fallen(up, height, z0, t.max_tilt, t.min_height_fraction)
         truncated = stepped & (steps >= t.max_steps) & ~terminated
         self._autoreset = terminated | truncated
-        info = self._info(np.ones(n, dtype=bool), v, np.where(stepped, up, 0.0), stepped)
+        info = self._info(np.ones(n, dtype=bool), v, np.where(stepped, up, 0.0), stepped, height)
         return self._obs(), reward, terminated, truncated, info
 
     def close_extras(self, **kwargs: Any) -> None:
