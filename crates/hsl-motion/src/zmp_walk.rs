@@ -711,6 +711,14 @@ impl ZmpWalk {
             still,
             &input.sensors,
         )?;
+        // No feedback while standing before the gyro is calibrated, as the Darwin-OP framework's `MotionManager`
+        // gives its modules no gyro until then: against the nominal centre the zero-rate offset (up to 5 counts)
+        // is a constant rate whose offsets, and their jump when the calibration ends, rock the standing robot
+        // in pitch by a different amount on every seed, and the calibration window then averages that sway
+        // (seeds 0-3: -0.7 to +2.2 counts of pitch rate left in the walk). Walking uncalibrated (a settle
+        // too short) still falls back to the nominal centre.
+        let calibrated = self.settings.gyro_center.is_some() || c.gyro.center().is_some();
+        let rates = rates.filter(|_| calibrated || c.mode != Mode::Standing);
         c.clock += dt;
         if let Some(mut b) = c.blend {
             b.elapsed += dt;
@@ -1030,7 +1038,7 @@ impl ZmpWalk {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::balance::SensorReading;
+    use crate::balance::{GYRO_CALIBRATION_WINDOW, SensorReading};
 
     fn walk_with(p: ZmpParams) -> ZmpWalk {
         ZmpWalk::new(
@@ -1130,6 +1138,51 @@ mod tests {
                 "{vx}: {top}"
             );
         }
+    }
+
+    /// Standing before the gyro is calibrated the walk applies no balance feedback (a reading off the nominal
+    /// centre is not a rate yet); once the calibration has measured the zero-rate counts, a rate against them
+    /// moves the goals; walking uncalibrated uses the nominal centre.
+    #[test]
+    fn no_balance_feedback_standing_before_the_gyro_is_calibrated() {
+        let w = walk_with(ZmpParams::builtin());
+        let stand = |raw: Option<[u16; 3]>| TickInput {
+            dt: 0.008,
+            command: WalkCommand::default(),
+            sensors: SensorReading { gyro_raw: raw },
+        };
+        let (mut s, mut none) = (w.new_state(), w.new_state());
+        let (mut a, mut b) = (MotionOutput::default(), MotionOutput::default());
+        // a zero-rate offset of 18 and -12 counts, as a gyro with a bias reads standing still
+        let biased = Some([530, 500, 512]);
+        for k in 0..GYRO_CALIBRATION_WINDOW {
+            w.tick(&mut s, &stand(biased), &mut a).unwrap();
+            w.tick(&mut none, &stand(None), &mut b).unwrap();
+            assert_eq!(a.goals, b.goals, "tick {k}");
+        }
+        assert_eq!(s.gyro_center(), Some([530.0, 500.0, 512.0]));
+        // the same counts are no rate now; 10 counts more of pitch rate move the knees and ankles
+        w.tick(&mut s, &stand(biased), &mut a).unwrap();
+        w.tick(&mut none, &stand(None), &mut b).unwrap();
+        assert_eq!(a.goals, b.goals);
+        w.tick(&mut s, &stand(Some([540, 500, 512])), &mut a)
+            .unwrap();
+        w.tick(&mut none, &stand(None), &mut b).unwrap();
+        let knee = w.body().leg_joints(Side::Right)[3];
+        assert!((a.goals[knee] - b.goals[knee]).abs() > 1e-3);
+        // walking without a calibration: the nominal centre, 18 counts of pitch rate
+        let mut u = w.new_state();
+        let walk = TickInput {
+            command: WalkCommand::walk(0.2, 0.0, 0.0),
+            ..stand(biased)
+        };
+        w.tick(&mut u, &walk, &mut a).unwrap();
+        assert!(u.is_walking() && u.gyro_center().is_none());
+        assert!(
+            a.joint_offsets[knee].abs() > 1e-3,
+            "{}",
+            a.joint_offsets[knee]
+        );
     }
 
     /// With `balance.swing_pitch = 0` the swing leg loses exactly its knee and ankle pitch feedback in single
