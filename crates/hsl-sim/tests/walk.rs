@@ -148,8 +148,8 @@ fn zmp_walks_straight_at_0_3_m_s_and_its_cop_metric_counts_single_support() {
         s.single_support_seconds,
         s.footsteps
     );
-    // Measured 85.1 % on seed 1 in these 5 s (80 % before the swing left the floor at speed and the chest led
-    // the cart): for the first ~20 ms of a single support the robot can still stand on the foot the plan lifts. A metric that never counted (0) or counted everything inside would
+    // Measured 94.7 % on seed 1 in these 5 s (85.1 % before the gyro calibration fix, 80 % before the swing
+    // left the floor at speed and the chest led the cart): for the first ~20 ms of a single support the robot can still stand on the foot the plan lifts. A metric that never counted (0) or counted everything inside would
     // fail here.
     let cop = s.cop_in_stance_sole.unwrap();
     assert!((0.5..1.0).contains(&cop), "{s}");
@@ -415,9 +415,10 @@ fn compliance_compensation_puts_the_stance_leg_where_the_zmp_plan_has_it() {
     let (off, s_off) = zmp_stance_tracking(0.0);
     let (on, s_on) = zmp_stance_tracking(ZmpParams::builtin().compliance.gain);
     println!("off {off:?}\n{s_off}\non {on:?}\n{s_on}");
-    // Measured (rad, hip roll / knee / ankle roll): off 0.052 / 0.101 / 0.041, on (gain 0.6) 0.037 / 0.048 /
-    // 0.032 (with the swing foot rising from rest and level, the chest on the cart: off 0.052 / 0.075 / 0.036,
-    // on 0.031 / 0.032 / 0.025): the servos sag under the body's weight by tau / stiffness, and 60 % of it is
+    // Measured (rad, hip roll / knee / ankle roll): off 0.059 / 0.088 / 0.042, on (gain 0.6) 0.031 / 0.038 /
+    // 0.027 (before the gyro calibration fix and the gait retuned on it: off 0.052 / 0.101 / 0.041, on 0.037 /
+    // 0.048 / 0.032; with the swing foot rising from rest and level, the chest on the cart: off 0.052 / 0.075 /
+    // 0.036, on 0.031 / 0.032 / 0.025): the servos sag under the body's weight by tau / stiffness, and 60 % of it is
     // put back. A sign
     // error would double the sag; a compensation that did nothing would leave it.
     assert!(
@@ -439,7 +440,8 @@ fn compliance_compensation_puts_the_stance_leg_where_the_zmp_plan_has_it() {
         off[2]
     );
     // With the leg where the plan has it, the weight is on the stance foot sooner: COP in the stance sole
-    // 64.2 % of the single support off, 85.1 % on (65.5 and 80.2 % with the former swing and chest timing).
+    // 74.1 % of the single support off, 94.7 % on (64.2 and 85.1 % before the gyro calibration fix; 65.5 and
+    // 80.2 % with the former swing and chest timing).
     let (c_off, c_on) = (
         s_off.cop_in_stance_sole.unwrap(),
         s_on.cop_in_stance_sole.unwrap(),
@@ -460,9 +462,10 @@ fn zmp_walks_1_m_backwards_without_falling() {
     let s = walk(0, &options, WalkCommand::walk(-0.2, 0.0, 0.0), 14.0);
     println!("{s}");
     assert_eq!(s.fell_at, None, "{s}");
-    // Plan 1.59 m back (max_step_backward 0.05 m; at 0.08 it fell after 4.5 s). Measured 1.51 m on seed 0
-    // (1.25 m when the swing foot rose from rest and landed 64 ms early).
-    assert!((-1.7..=-0.8).contains(&s.displacement[0]), "{s}");
+    // Plan 1.59 m back (max_step_backward 0.05 m; at 0.08 it fell after 4.5 s). Measured 1.70 m on seed 0
+    // (seeds 1-5: 1.69-1.71 m; 1.64 m before the gyro calibration fix, 1.25 m when the swing foot rose from
+    // rest and landed 64 ms early).
+    assert!((-1.85..=-0.8).contains(&s.displacement[0]), "{s}");
     assert!(s.heading_error.abs() < 6f64.to_radians(), "{s}");
 }
 
@@ -487,8 +490,9 @@ fn zmp_swing_foot_leaving_at_speed_and_the_chest_leading_lift_higher_and_unload_
     let (on, off) = (zmp_walk_with_timing(true), zmp_walk_with_timing(false));
     println!("on\n{on}off\n{off}");
     assert_eq!(on.fell_at, None, "{on}");
-    // Measured on seed 1 (median lift of the 50 mm; COP in the stance sole; touchdowns within 20 ms): on 84 %,
-    // 85.1 %, 10 of 10; off 60 %, 78.5 %, 2 of 10 (seeds 0 and 2: on 92 and 89 %, 95.7 and 91.5 %, 10 of 10;
+    // Measured on seed 1 (median lift of the 50 mm; COP in the stance sole; touchdowns within 20 ms): on 91 %,
+    // 94.7 %, 10 of 10; off 64 %, 85.9 %, 2 of 10 (before the gyro calibration fix: on 84 %, 85.1 %, 10 of 10;
+    // off 60 %, 78.5 %, 2 of 10; then seeds 0 and 2: on 92 and 89 %, 95.7 and 91.5 %, 10 of 10;
     // off 66 and 63 %, 87.4 and 84.3 %, 9 and 6 of 10). The servos cannot follow a lift that starts at rest
     // (the knee would need 9 rad/s), and a body that lags its goals by ~50 ms still stands on the foot the plan
     // lifts.
@@ -514,5 +518,33 @@ fn zmp_swing_foot_leaving_at_speed_and_the_chest_leading_lift_higher_and_unload_
         "{} of {} touchdowns within 20 ms\n{on}",
         on.touchdowns_within_20ms,
         on.touchdowns
+    );
+}
+
+/// Issue 14 on seeds other than 0: seed 1's gyro reads 5 counts of pitch rate above the nominal centre standing
+/// still. The ZMP walk applies no balance feedback before the calibration has measured it (against 512 those
+/// counts rocked the standing robot and the calibration averaged the sway: 0.7 counts of pitch rate left, seed
+/// 0 2.2), and its gait (`torso_pitch`, `balance.swing_pitch`) is tuned on the calibrated robot.
+#[test]
+fn zmp_walk_meets_the_cop_and_touchdown_targets_on_seed_1() {
+    let options = WalkOptions {
+        gait: Gait::Zmp,
+        ..WalkOptions::default()
+    };
+    let fwd = walk(1, &options, WalkCommand::walk(0.4, 0.0, 0.0), 8.0);
+    println!("{fwd}");
+    assert_eq!(fwd.fell_at, None, "{fwd}");
+    // Measured 95.2 % (seeds 2, 3: 95.3, 95.4 %); 84.6 % before (seeds 2, 3: 91.6, 93.8 %).
+    let cop = fwd.cop_in_stance_sole.unwrap();
+    assert!(cop >= 0.94, "COP in the stance sole {cop}\n{fwd}");
+    let back = walk(1, &options, WalkCommand::walk(-0.2, 0.0, 0.0), 6.0);
+    println!("{back}");
+    assert_eq!(back.fell_at, None, "{back}");
+    // Measured 13 of 13 within 20 ms, median -4 ms (seed 2 the same); before 2 of 13, -64 ms (seed 2: 3, -51).
+    assert!(
+        back.touchdowns >= 12 && back.touchdowns_within_20ms * 10 >= back.touchdowns * 9,
+        "{} of {} touchdowns within 20 ms\n{back}",
+        back.touchdowns_within_20ms,
+        back.touchdowns
     );
 }
