@@ -24,12 +24,14 @@ def test_feedback_on_survives_a_push_that_feedback_off_does_not(name, direction,
 
 @pytest.mark.parametrize(
     "name, direction, impulse, phase",
-    [("backward", (-1.0, 0.0), 2.5, 0.0), ("left", (0.0, 1.0), 2.25, 0.5)],
+    [("backward", (-1.0, 0.0), 2.25, 0.0), ("left", (0.0, 1.0), 2.25, 0.5)],
 )
 def test_zmp_feedback_on_survives_a_push_that_feedback_off_does_not(name, direction, impulse, phase):
-    # Seed 0, with the compliance compensation of zmp.toml (measured, medians over four quarter phases: on
-    # 2.50 N s backward and to the left, off 1.88 N s both; at phase 0 backward, on survives 2.25 and 2.5 N s
-    # and off neither; 2.25 N s left: off survives at phases 0 and 0.25, falls at 0.5 and 0.75, on at all four).
+    # Seed 0, zmp.toml as built in (measured, medians over four quarter phases: on 2.38 N s backward, 2.12 to
+    # the left, off 1.88 N s both; 2.25 N s backward: on survives at all four phases, off at none (at phase 0
+    # on falls from 2.5 N s, off from 2.0); 2.25 N s left: off survived at phases 0 and 0.25, fell at 0.5 and
+    # 0.75, on at all four before the gyro calibration fix (then on survived 2.5 N s backward at phase 0);
+    # now 2.25 N s left: on survives at phases 0.5 and 0.75, off at none).
     kw = dict(seed=0, phase=phase, gait="zmp")
     assert survives(impulse, direction, True, **kw), f"{name} {impulse} N s, on"
     assert not survives(impulse, direction, False, **kw), f"{name} {impulse} N s, off"
