@@ -6,6 +6,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use crate::error::MotionError;
+use crate::zmp_params::ZmpCompliance;
 
 /// The built-in MRL-HSL Darwin-style gait (`assets/robots/mrl_hsl/walking/config.ini`, Darwin-OP framework
 /// format).
@@ -72,6 +73,86 @@ pub struct DarwinParams {
     pub i_gain: u8,
     /// D gain register of the leg servos [1].
     pub d_gain: u8,
+    /// hsl's extensions, which no ROBOTIS file has (the `[hsl Walking]` section of a `config.ini`); all off by
+    /// default, so that a team's file produces the ROBOTIS module's joint goals.
+    pub hsl: DarwinExtensions,
+}
+
+/// hsl's extensions of the walking module's gait, none of them in the ROBOTIS code, read from the
+/// `[hsl Walking]` section of a `config.ini` (`crate::HSL_SECTION`; the framework's minIni reads only the
+/// section it is asked for, so the file still loads there). Every one is off by default.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DarwinExtensions {
+    /// Compliance compensation of the leg servos, as the ZMP walk's (`[compliance]` of `zmp.toml`): each leg
+    /// goal offset by `gain · τ / stiffness`, `τ` the quasi-static load torque of the planned pose
+    /// ([`crate::BodyModel::leg_load_torques`]: the body's weight on the stance sole at the centre of mass's
+    /// ground projection in single support, shared between the soles in double support). Keys
+    /// `compliance_gain` (0: off, the default), `compliance_hip_yaw` .. `compliance_ankle_roll` [N m/rad].
+    pub compliance: ZmpCompliance,
+    /// How fast the swing foot leaves the floor, as a multiple of its mean rising speed [1], in `[0, 2]`: the
+    /// rise to the top of the lift is `(1 − a) sin²(π u) + a sin(π u)` over the first half of the single
+    /// support (`u` its progress), the descent `sin²(π u)`, landing at rest. 0: the ROBOTIS module's
+    /// `sin²(π u)` from rest (the default).
+    pub swing_lift_off: f64,
+}
+
+/// The keys of [`DarwinExtensions`] (the `[hsl Walking]` section), comma-separated (for errors).
+pub(crate) const EXTENSION_KEYS: &str = "swing_lift_off, compliance_gain, compliance_hip_yaw, \
+     compliance_hip_roll, compliance_hip_pitch, compliance_knee, compliance_ankle_pitch, compliance_ankle_roll";
+
+impl DarwinExtensions {
+    /// Sets the extension `key` (as written in the file, case-insensitive) to `value` [SI]; false for a key
+    /// that is not an extension.
+    pub(crate) fn set(&mut self, key: &str, value: f64) -> bool {
+        let c = &mut self.compliance;
+        let field = match key.to_ascii_lowercase().as_str() {
+            "swing_lift_off" => &mut self.swing_lift_off,
+            "compliance_gain" => &mut c.gain,
+            "compliance_hip_yaw" => &mut c.hip_yaw,
+            "compliance_hip_roll" => &mut c.hip_roll,
+            "compliance_hip_pitch" => &mut c.hip_pitch,
+            "compliance_knee" => &mut c.knee,
+            "compliance_ankle_pitch" => &mut c.ankle_pitch,
+            "compliance_ankle_roll" => &mut c.ankle_roll,
+            _ => return false,
+        };
+        *field = value;
+        true
+    }
+
+    /// The first value out of range: (key, value, unit, what is wrong).
+    pub(crate) fn first_invalid(&self) -> Option<(&'static str, f64, &'static str, &'static str)> {
+        let c = &self.compliance;
+        if !(0.0..=1.5).contains(&c.gain) {
+            return Some((
+                "compliance_gain",
+                c.gain,
+                "",
+                "must be in [0, 1.5] (0: off; 1 puts back the whole expected sag)",
+            ));
+        }
+        for (key, k) in [
+            ("compliance_hip_yaw", c.hip_yaw),
+            ("compliance_hip_roll", c.hip_roll),
+            ("compliance_hip_pitch", c.hip_pitch),
+            ("compliance_knee", c.knee),
+            ("compliance_ankle_pitch", c.ankle_pitch),
+            ("compliance_ankle_roll", c.ankle_roll),
+        ] {
+            if !(k > 0.0 && k.is_finite()) {
+                return Some((key, k, "N m/rad", "must be a positive stiffness"));
+            }
+        }
+        if !(0.0..=2.0).contains(&self.swing_lift_off) {
+            return Some((
+                "swing_lift_off",
+                self.swing_lift_off,
+                "",
+                "must be in [0, 2] (0: the ROBOTIS sin² lift from rest; above 2 the rise overshoots the top)",
+            ));
+        }
+        None
+    }
 }
 
 /// What to do with keys a parameter file has but the format does not know.
@@ -279,6 +360,7 @@ impl DarwinParams {
             p_gain: 0,
             i_gain: 0,
             d_gain: 0,
+            hsl: DarwinExtensions::default(),
         }
     }
 
@@ -369,6 +451,16 @@ impl DarwinParams {
 
     /// Checks every value's range (an [`MotionError::InvalidParam`] in SI units naming the key).
     pub fn validate(&self) -> Result<(), MotionError> {
+        if let Some((key, value, unit, what)) = self.hsl.first_invalid() {
+            return Err(MotionError::InvalidParam {
+                source_name: "parameters".into(),
+                line: None,
+                key: key.into(),
+                value,
+                unit,
+                what: what.into(),
+            });
+        }
         match self.first_invalid() {
             None => Ok(()),
             Some((i, what)) => Err(MotionError::InvalidParam {

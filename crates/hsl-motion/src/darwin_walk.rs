@@ -9,7 +9,8 @@
 //! - fore-aft: the swing foot moves from `−A` to `+A` relative to its hip as `−A cos(π u)`, the stance foot
 //!   the other way; the same shape sideways (`Y/2` about an offset `|Y/2|`, so that the feet open and close)
 //!   and in yaw;
-//! - lift: `foot_height · sin²(π u)` over a baseline of `−foot_height / 4`;
+//! - lift: `foot_height · sin²(π u)` over a baseline of `−foot_height / 4` (hsl's `swing_lift_off`, off by
+//!   default, lets the rise leave the floor at speed: [`crate::DarwinExtensions`]);
 //! - pelvis: the stance hip rolls by `pelvis_offset · sin²(π u)`, the swing hip by 35 % of it;
 //! - body sway (both feet): fore-aft `−A·fb_ratio·sin(4π t/T)`, sideways `swing_right_left·sin(2π t/T)`,
 //!   vertical `swing_top_down·(1 + cos(4π t/T))`;
@@ -36,7 +37,7 @@ use crate::balance::{BalanceGains, GyroCalibration, JointSigns, add_balance, sen
 use crate::body_model::BodyModel;
 use crate::command::{CommandFilter, WalkCommand};
 use crate::common::{
-    ComHistory, InitBlend, Planar, check_input, finish_goals, set_posture, solve_legs,
+    ComHistory, GRAVITY, InitBlend, Planar, check_input, finish_goals, set_posture, solve_legs,
 };
 use crate::darwin_params::DarwinParams;
 use crate::error::MotionError;
@@ -111,6 +112,9 @@ struct Core {
     gyro: GyroCalibration,
     clock: f64,
     steps: u64,
+    /// How much of hsl's compliance compensation is applied [0, 1]: it ramps in over [`COMPLIANCE_RAMP`] after
+    /// the init blend.
+    compliance_in: f64,
 }
 
 /// The state of one robot walking with a [`DarwinWalk`]: the gait clock and phase, the latched amplitudes, the
@@ -162,9 +166,25 @@ struct Pattern {
     support: Support,
 }
 
+/// Time over which hsl's compliance compensation ramps in after the init blend [s] (as the ZMP walk's).
+const COMPLIANCE_RAMP: f64 = 0.5;
+
 fn sin2(x: f64) -> f64 {
     let s = x.sin();
     s * s
+}
+
+/// The swing foot's lift as a fraction of its top at progress `u` of the swing: `sin²(π u)` (the ROBOTIS
+/// module's) with `lift_off` 0; otherwise the rise leaves the floor at `lift_off` times its mean speed,
+/// `(1 − a) sin²(π u) + a sin(π u)` up to the top at `u = 1/2`, and the descent stays `sin²(π u)`
+/// ([`crate::DarwinExtensions::swing_lift_off`]).
+fn lift_profile(u: f64, lift_off: f64) -> f64 {
+    let b = sin2(PI * u);
+    if u < 0.5 && lift_off != 0.0 {
+        (1.0 - lift_off) * b + lift_off * (PI * u).sin()
+    } else {
+        b
+    }
 }
 
 impl DarwinWalk {
@@ -295,6 +315,7 @@ impl DarwinWalk {
             gyro: GyroCalibration::default(),
             clock: 0.0,
             steps: 0,
+            compliance_in: if blend.is_some() { 0.0 } else { 1.0 },
         }
     }
 
@@ -313,6 +334,7 @@ impl DarwinWalk {
     pub fn new_state_from(&self, q: &[f64; NUM_JOINTS]) -> DarwinState {
         let mut s = self.new_state();
         s.core.blend = Some(InitBlend::new(q, &self.ready));
+        s.core.compliance_in = 0.0;
         s
     }
 
@@ -356,10 +378,11 @@ impl DarwinWalk {
         } else {
             (-1.0, None, None, Support::Double)
         };
+        let lift_off = self.params.hsl.swing_lift_off;
         let lift = |u: Option<f64>| {
             -mv.z_move_shift
                 + match u {
-                    Some(u) => 2.0 * mv.z_move * sin2(PI * u),
+                    Some(u) => 2.0 * mv.z_move * lift_profile(u, lift_off),
                     None => 0.0,
                 }
         };
@@ -530,6 +553,17 @@ impl DarwinWalk {
             let hip_roll = self.body.leg_joints(side)[1];
             offsets[hip_roll] += self.signs.leg[s][1] * p.pelvis[s];
         }
+        if self.params.hsl.compliance.gain > 0.0 {
+            c.compliance_in = (c.compliance_in + dt / COMPLIANCE_RAMP).min(1.0);
+            self.add_compliance(
+                &q,
+                &mut state.frames,
+                &soles,
+                p.support,
+                c.compliance_in,
+                &mut offsets,
+            )?;
+        }
         if let Some((fb, rl)) = rates {
             add_balance(&self.body, &self.signs, &self.gains, fb, rl, &mut offsets);
         }
@@ -564,6 +598,62 @@ impl DarwinWalk {
         self.advance(&mut c, dt);
         out.walking = c.running;
         state.core = c;
+        Ok(())
+    }
+
+    /// hsl's compliance compensation ([`crate::DarwinExtensions::compliance`]): adds `gain · τ / stiffness` to
+    /// the leg offsets, `τ` the quasi-static load torques of the pose `q` with the body's weight on the ground:
+    /// in single support on the stance sole at the centre of mass's projection along gravity (the static ZMP),
+    /// in double support shared between the soles by where that projection lies between them, each at its
+    /// sole's centre. Gravity is normal to the planned stance sole (the right one in double support).
+    fn add_compliance(
+        &self,
+        q: &[f64; NUM_JOINTS],
+        frames: &mut [IsometryMatrix3<f64>],
+        soles: &[IsometryMatrix3<f64>; 2],
+        support: Support,
+        ramp: f64,
+        offsets: &mut [f64; NUM_JOINTS],
+    ) -> Result<(), MotionError> {
+        let com = self.body.com_in_chest(q, frames)?;
+        let ground = soles[if support == Support::Left { 1 } else { 0 }];
+        let up = ground.rotation * Vector3::z();
+        let zmp = com - up * (com - ground.translation.vector).dot(&up);
+        let share_left = match support {
+            Support::Right => 0.0,
+            Support::Left => 1.0,
+            Support::Double => {
+                let (r, l) = (soles[0].translation.vector, soles[1].translation.vector);
+                let d = l - r;
+                let d = d - up * d.dot(&up);
+                let n2 = d.norm_squared();
+                if n2 > 1e-12 {
+                    ((zmp - r).dot(&d) / n2).clamp(0.0, 1.0)
+                } else {
+                    0.5
+                }
+            }
+        };
+        let weight = up * (GRAVITY * self.body.total_mass());
+        let mut grf = [(Vector3::zeros(), Vector3::zeros()); 2];
+        for (s, share) in [(0, 1.0 - share_left), (1, share_left)] {
+            let at = if support == Support::Double {
+                soles[s].translation.vector
+            } else {
+                zmp
+            };
+            grf[s] = (weight * share, at);
+        }
+        let tau = self.body.leg_load_torques(q, frames, &-up, &grf)?;
+        let cp = &self.params.hsl.compliance;
+        let k = cp.stiffness();
+        let gain = cp.gain * ramp;
+        for side in [Side::Right, Side::Left] {
+            let s = side as usize;
+            for (m, &j) in self.body.leg_joints(side).iter().enumerate() {
+                offsets[j] += gain * tau[s][m] / k[m];
+            }
+        }
         Ok(())
     }
 

@@ -92,14 +92,14 @@ pub use body_model::{
 pub use command::{CommandFilter, CommandLimits, WalkCommand};
 pub use common::{GRAVITY, InitBlend, Planar, wrap};
 pub use darwin_params::{
-    BUILTIN_CONFIG_INI, CM730_GYRO_COUNTS_PER_RAD_S, DarwinParams, OP3_BALANCE_INTERNAL_GAIN,
-    UnknownKeys,
+    BUILTIN_CONFIG_INI, CM730_GYRO_COUNTS_PER_RAD_S, DarwinExtensions, DarwinParams,
+    OP3_BALANCE_INTERNAL_GAIN, UnknownKeys,
 };
 pub use darwin_walk::{DarwinState, DarwinWalk};
 pub use error::MotionError;
 pub use leg_solver::{REACH_MARGIN, solve_leg};
 pub use output::{LegStatus, MotionOutput, Support};
-pub use param_files::WALKING_SECTION;
+pub use param_files::{HSL_SECTION, WALKING_SECTION};
 pub use preview::{CartState, PreviewGains};
 pub use settings::{BUILTIN_WALK_TOML, IkPolicy, WalkSettings};
 pub use walker::{Gait, TickInput, Walker, WalkerState, WalkingEngine};

@@ -4,11 +4,18 @@
 //! here, so that every error names its line; anything outside the formats' plain subset (nested YAML, flow
 //! collections, a key without a value) is a typed error rather than a guess.
 
-use crate::darwin_params::{DarwinParams, Format, KEYS, UnknownKeys, known_keys, si_unit};
+use crate::darwin_params::{
+    DarwinExtensions, DarwinParams, EXTENSION_KEYS, Format, KEYS, UnknownKeys, known_keys, si_unit,
+};
 use crate::error::MotionError;
 
 /// The section of the Darwin-OP framework's `config.ini` that holds the walking parameters.
 pub const WALKING_SECTION: &str = "Walking Config";
+
+/// The section of a `config.ini` that holds hsl's extensions of the gait ([`crate::DarwinExtensions`]), which
+/// no ROBOTIS file has. Optional; its keys are always checked (an unknown one is an error whatever
+/// [`UnknownKeys`] says: the section is hsl's own, so a misspelt key is never a ROBOTIS key).
+pub const HSL_SECTION: &str = "hsl Walking";
 
 /// One `key = value` of a file.
 struct Entry<'a> {
@@ -62,12 +69,24 @@ fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
         .map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
 }
 
-/// The `key = value` entries of section `section` of an INI text.
+/// The `key = value` entries of section `section` of an INI text; a [`MotionError::MissingSection`] without it.
 fn ini_entries<'a>(
     text: &'a str,
     source_name: &str,
     section: &str,
 ) -> Result<Vec<Entry<'a>>, MotionError> {
+    ini_section(text, source_name, section)?.ok_or_else(|| MotionError::MissingSection {
+        source_name: source_name.to_string(),
+        section: format!("[{section}]"),
+    })
+}
+
+/// The `key = value` entries of section `section` of an INI text, `None` without that section.
+fn ini_section<'a>(
+    text: &'a str,
+    source_name: &str,
+    section: &str,
+) -> Result<Option<Vec<Entry<'a>>>, MotionError> {
     let mut found = false;
     let mut inside = false;
     let mut out = Vec::new();
@@ -113,13 +132,7 @@ fn ini_entries<'a>(
             line: n,
         });
     }
-    if !found {
-        return Err(MotionError::MissingSection {
-            source_name: source_name.to_string(),
-            section: format!("[{section}]"),
-        });
-    }
-    Ok(out)
+    Ok(found.then_some(out))
 }
 
 /// The `key: value` entries of a flat YAML mapping.
@@ -289,11 +302,62 @@ fn apply(
     Ok(())
 }
 
+/// Applies the entries of the `[hsl Walking]` section (SI units, ratios) to `params.hsl`.
+fn apply_extensions(
+    entries: &[Entry<'_>],
+    source_name: &str,
+    params: &mut DarwinParams,
+) -> Result<(), MotionError> {
+    let mut seen: Vec<(&str, usize)> = Vec::new();
+    for e in entries {
+        if let Some(&(_, first_line)) = seen.iter().find(|(k, _)| k.eq_ignore_ascii_case(e.key)) {
+            return Err(MotionError::DuplicateKey {
+                source_name: source_name.to_string(),
+                line: e.line,
+                key: e.key.to_string(),
+                first_line,
+            });
+        }
+        seen.push((e.key, e.line));
+        let v = parse_number(e.value).ok_or_else(|| MotionError::NotANumber {
+            source_name: source_name.to_string(),
+            line: e.line,
+            key: e.key.to_string(),
+            text: e.value.to_string(),
+            expected: "a finite number",
+        })?;
+        if !params.hsl.set(e.key, v) {
+            return Err(MotionError::UnknownKey {
+                source_name: source_name.to_string(),
+                line: e.line,
+                key: e.key.to_string(),
+                section: format!("[{HSL_SECTION}]"),
+                known: EXTENSION_KEYS.to_string(),
+            });
+        }
+        if let Some((key, value, unit, what)) = params.hsl.first_invalid()
+            && key.eq_ignore_ascii_case(e.key)
+        {
+            return Err(MotionError::InvalidParam {
+                source_name: source_name.to_string(),
+                line: Some(e.line),
+                key: key.to_string(),
+                value,
+                unit,
+                what: what.to_string(),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl DarwinParams {
     /// Parameters from the text of a Darwin-OP framework `config.ini`: its `[Walking Config]` section, in the
     /// framework's units (mm, degrees, ms; balance gains in MX-28 position units per CM730 gyro count, times 4).
     /// Keys the section lacks keep `base`'s values (the framework keeps its built-in defaults: pass
-    /// [`DarwinParams::darwin_op`] for exactly that). Other sections are not read.
+    /// [`DarwinParams::darwin_op`] for exactly that). hsl's own `[hsl Walking]` section ([`HSL_SECTION`]), if
+    /// present, sets `hsl` ([`crate::DarwinExtensions`]; without it they are all off, whatever `base` has, so
+    /// that a ROBOTIS file runs the ROBOTIS gait); other sections are not read.
     pub fn from_config_ini(
         text: &str,
         source_name: &str,
@@ -323,6 +387,11 @@ impl DarwinParams {
             unknown,
             false,
         )?;
+        // the extensions come from this file only: a team's file without the section runs the ROBOTIS gait
+        p.hsl = DarwinExtensions::default();
+        if let Some(ext) = ini_section(text, source_name, HSL_SECTION)? {
+            apply_extensions(&ext, source_name, &mut p)?;
+        }
         Ok(p)
     }
 

@@ -4,7 +4,9 @@
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use hsl_motion::{CM730_GYRO_COUNTS_PER_RAD_S, DarwinParams, MotionError, UnknownKeys};
+use hsl_motion::{
+    CM730_GYRO_COUNTS_PER_RAD_S, DarwinExtensions, DarwinParams, MotionError, UnknownKeys,
+};
 
 fn data(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -167,6 +169,88 @@ fn ini_errors_name_the_key_and_line() {
     );
     assert!(
         matches!(ini_err(&t), MotionError::Syntax { line, .. } if line == t.lines().position(|l| l.starts_with("swing_top_down")).unwrap() + 1)
+    );
+}
+
+#[test]
+fn hsl_walking_section_sets_the_extensions_and_a_file_without_it_runs_the_robotis_gait() {
+    let base = read("darwin_default_config.ini");
+    // the MRL-HSL file has them on; a team's file read on top of it (base) has them off
+    let mrl = DarwinParams::builtin();
+    assert!(mrl.hsl.swing_lift_off > 0.0 && mrl.hsl.compliance.gain > 0.0);
+    let team = DarwinParams::from_config_ini(&base, "c.ini", &mrl, UnknownKeys::Reject).unwrap();
+    assert_eq!(team.hsl, DarwinExtensions::default());
+    assert_eq!(team.hsl.compliance.gain, 0.0);
+    assert_eq!(team.hsl.swing_lift_off, 0.0);
+    // values, case-insensitive keys, the section in either order with [Walking Config]
+    let t = format!(
+        "[HSL walking]\nSwing_Lift_Off = 1.5 ; x\ncompliance_gain = 0.4\ncompliance_knee = 40\n\n{base}"
+    );
+    let p =
+        DarwinParams::from_config_ini(&t, "c.ini", &DarwinParams::darwin_op(), UnknownKeys::Ignore)
+            .unwrap();
+    assert_eq!(p.hsl.swing_lift_off, 1.5);
+    assert_eq!(p.hsl.compliance.gain, 0.4);
+    assert_eq!(p.hsl.compliance.knee, 40.0);
+    assert_eq!(
+        p.hsl.compliance.hip_roll, 42.8,
+        "unlisted stiffness keeps its default"
+    );
+    assert_eq!(p.foot_height, 0.04, "[Walking Config] read as before");
+    let line = |t: &str, key: &str| t.lines().position(|l| l.starts_with(key)).unwrap() + 1;
+    // an unknown key is an error even with UnknownKeys::Ignore (the section is hsl's own)
+    let t = format!("{base}\n[hsl Walking]\nswing_liftoff = 1\n");
+    match DarwinParams::from_config_ini(
+        &t,
+        "c.ini",
+        &DarwinParams::darwin_op(),
+        UnknownKeys::Ignore,
+    )
+    .unwrap_err()
+    {
+        MotionError::UnknownKey {
+            key,
+            line: l,
+            section,
+            known,
+            ..
+        } => {
+            assert_eq!(key, "swing_liftoff");
+            assert_eq!(l, line(&t, "swing_liftoff"));
+            assert_eq!(section, "[hsl Walking]");
+            assert!(known.contains("swing_lift_off") && known.contains("compliance_ankle_roll"));
+        }
+        e => panic!("{e}"),
+    }
+    // out of range, with its line; not a number; duplicate
+    for (kv, key) in [
+        ("swing_lift_off = 2.5", "swing_lift_off"),
+        ("swing_lift_off = -0.1", "swing_lift_off"),
+        ("compliance_gain = 2", "compliance_gain"),
+        ("compliance_hip_roll = 0", "compliance_hip_roll"),
+    ] {
+        let t = format!("{base}\n[hsl Walking]\n{kv}\n");
+        match ini_err(&t) {
+            MotionError::InvalidParam {
+                key: k, line: l, ..
+            } => {
+                assert_eq!(k, key, "{kv}");
+                assert_eq!(l, Some(line(&t, key)), "{kv}");
+            }
+            e => panic!("{kv}: {e}"),
+        }
+    }
+    let t = format!("{base}\n[hsl Walking]\ncompliance_gain = half\n");
+    assert!(matches!(ini_err(&t), MotionError::NotANumber { key, .. } if key == "compliance_gain"));
+    let t = format!("{base}\n[hsl Walking]\nswing_lift_off = 1\nSWING_LIFT_OFF = 2\n");
+    assert!(
+        matches!(ini_err(&t), MotionError::DuplicateKey { first_line, line, .. } if line == first_line + 1)
+    );
+    // a bad value set in code is caught by validate
+    let mut p = DarwinParams::darwin_op();
+    p.hsl.swing_lift_off = f64::NAN;
+    assert!(
+        matches!(p.validate(), Err(MotionError::InvalidParam { key, .. }) if key == "swing_lift_off")
     );
 }
 

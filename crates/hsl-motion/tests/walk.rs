@@ -4,8 +4,8 @@
 
 use hsl_kin::{ChainId, NUM_JOINTS, Side};
 use hsl_motion::{
-    DarwinParams, DarwinWalk, Gait, MotionOutput, SensorReading, SoleRect, Support, TickInput,
-    WalkCommand, WalkSettings, Walker, WalkerState, WalkingEngine, wrap,
+    DarwinExtensions, DarwinParams, DarwinWalk, Gait, MotionOutput, SensorReading, SoleRect,
+    Support, TickInput, WalkCommand, WalkSettings, Walker, WalkerState, WalkingEngine, wrap,
 };
 use nalgebra::{IsometryMatrix3, Point3};
 use rand::{RngExt, SeedableRng};
@@ -100,10 +100,11 @@ fn goals_reproduce_the_planned_feet_both_engines() {
 
 #[test]
 fn without_offsets_the_goals_alone_reproduce_the_feet() {
-    // balance off and no pelvis offset: nothing but the IK between plan and goals
+    // balance off, no pelvis offset and no compliance compensation: nothing but the IK between plan and goals
     let body = std::sync::Arc::new(hsl_motion::BodyModel::builtin().unwrap());
     let mut p = DarwinParams::builtin();
     p.pelvis_offset = 0.0;
+    p.hsl.compliance.gain = 0.0;
     let mut settings = WalkSettings::builtin();
     settings.balance = false;
     let w = Walker::Darwin(Box::new(DarwinWalk::new(body, p, settings).unwrap()));
@@ -246,12 +247,13 @@ fn start_walk_stop_and_start_again() {
             );
         }
         if gait == Gait::Darwin {
-            // the Darwin walk stops on a phase point of its period: exactly the walk-ready pose
+            // the Darwin walk stops on a phase point of its period: exactly the walk-ready pose, plus the
+            // joint offsets (the built-in gait's compliance compensation of the standing load)
             let d = w
                 .ready_pose()
                 .iter()
-                .zip(&out.goals)
-                .map(|(a, b)| (a - b).abs())
+                .zip(out.goals.iter().zip(&out.joint_offsets))
+                .map(|(a, (g, o))| (a - (g - o)).abs())
                 .fold(0.0, f64::max);
             assert!(d < 1e-9, "stopped pose differs from the ready pose by {d}");
         }
@@ -537,7 +539,9 @@ fn balance_terms_are_the_frameworks_gain_times_4_mx28_units_per_gyro_count() {
     // FB_GYRO / RL_GYRO the gyro counts minus 512. On the MRL-HSL board (robot.toml) GYRO_X counts the pitch
     // rate and GYRO_Y minus the roll rate; FB is the backward pitch rate and RL the leftward roll rate.
     let body = std::sync::Arc::new(hsl_motion::BodyModel::builtin().unwrap());
-    let p = DarwinParams::builtin();
+    // the ROBOTIS module's terms alone: hsl's extensions off, as in a team's file
+    let mut p = DarwinParams::builtin();
+    p.hsl = DarwinExtensions::default();
     let w = DarwinWalk::new(body.clone(), p.clone(), WalkSettings::builtin()).unwrap();
     let mut s = w.new_state();
     let mut out = MotionOutput::default();
@@ -591,7 +595,8 @@ fn balance_terms_are_the_frameworks_gain_times_4_mx28_units_per_gyro_count() {
 #[test]
 fn darwin_pelvis_offset_lifts_the_swing_side_and_the_arms_swing_contralaterally() {
     let body = std::sync::Arc::new(hsl_motion::BodyModel::builtin().unwrap());
-    let p = DarwinParams::builtin();
+    let mut p = DarwinParams::builtin();
+    p.hsl = DarwinExtensions::default();
     let mut settings = WalkSettings::builtin();
     settings.balance = false;
     let w = DarwinWalk::new(body.clone(), p.clone(), settings.clone()).unwrap();
@@ -785,13 +790,12 @@ fn darwin_mirrored_command_gives_the_mirrored_gait_half_a_period_later() {
     // and shifted by half a period (the other foot swings): left leg goals = right leg goals with roll and
     // yaw negated, in each side's servo convention. Ticked at 4 ms so that half the 600 ms period is whole
     // ticks; no gyro feedback.
+    // The ROBOTIS pattern (hsl's extensions off): the compliance compensation follows the body model's
+    // masses, which are mirror images only to ~1e-4 rad of compensation.
     let body = std::sync::Arc::new(hsl_motion::BodyModel::builtin().unwrap());
-    let w = DarwinWalk::new(
-        body.clone(),
-        DarwinParams::builtin(),
-        WalkSettings::builtin(),
-    )
-    .unwrap();
+    let mut p = DarwinParams::builtin();
+    p.hsl = DarwinExtensions::default();
+    let w = DarwinWalk::new(body.clone(), p, WalkSettings::builtin()).unwrap();
     let signs = hsl_motion::JointSigns::of(&body);
     let dt = 0.004;
     let half = (w.params().period_time / 2.0 / dt).round() as usize;
@@ -885,4 +889,132 @@ fn zmp_compliance_ramps_in_after_the_init_blend() {
         largest_step < 0.25 * full,
         "a leg goal stepped {largest_step} rad in a tick as the blend ended (full compensation {full} rad)"
     );
+}
+
+/// The planned lift of the left sole above the right one (chest frame) and the joint offsets, per tick, of the
+/// Darwin walk with `p` (balance off), from the init blend out of the walk-ready pose, at 0.3 m/s.
+fn darwin_run(p: &DarwinParams, ticks: usize) -> Vec<(Support, f64, [f64; NUM_JOINTS])> {
+    let body = std::sync::Arc::new(hsl_motion::BodyModel::builtin().unwrap());
+    let mut settings = WalkSettings::builtin();
+    settings.balance = false;
+    let w = DarwinWalk::new(body, p.clone(), settings).unwrap();
+    let mut s = w.new_state_from(w.ready_pose());
+    let mut out = MotionOutput::default();
+    let input = TickInput {
+        dt: DT,
+        command: WalkCommand::walk(0.3, 0.0, 0.0),
+        ..Default::default()
+    };
+    (0..ticks)
+        .map(|_| {
+            w.tick(&mut s, &input, &mut out).unwrap();
+            let dz = out.chest_from_sole[1].translation.z - out.chest_from_sole[0].translation.z;
+            (out.support, dz, out.joint_offsets)
+        })
+        .collect()
+}
+
+#[test]
+fn darwin_swing_lift_off_rises_sooner_to_the_same_top_and_lands_the_same() {
+    // hsl's swing_lift_off: the rise (1 - a) sin² + a sin leaves the floor at speed; the top and the descent
+    // are the ROBOTIS sin². Compliance off, so that only the lift differs.
+    let mut p0 = DarwinParams::builtin();
+    p0.hsl = DarwinExtensions::default();
+    let mut p2 = p0.clone();
+    p2.hsl.swing_lift_off = 2.0;
+    let (a, b) = (darwin_run(&p0, 1000), darwin_run(&p2, 1000));
+    let (mut top0, mut top2, mut most_ahead, mut changed) = (0.0f64, 0.0f64, 0.0f64, 0);
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.0, y.0, "same phases");
+        // the swing sole against its place without lift-off (the stance sole is the same in both), along
+        // the lift (the walk frame's z, tilted by the hip pitch offset in the chest frame)
+        let (rel0, rel2) = (x.1, y.1);
+        let ahead = match x.0 {
+            Support::Right => rel2 - rel0,
+            Support::Left => rel0 - rel2,
+            Support::Double => {
+                assert!((rel2 - rel0).abs() < 1e-12, "no lift in double support");
+                0.0
+            }
+        };
+        assert!(ahead >= -1e-9, "lift-off never lower: {ahead}");
+        most_ahead = most_ahead.max(ahead);
+        changed += (ahead > 1e-9) as usize;
+        top0 = top0.max(rel0.abs());
+        top2 = top2.max(rel2.abs());
+    }
+    // the same top (the feet side by side at mid-swing when walking in place forward at constant speed)
+    assert!((top0 - top2).abs() < 2e-3, "{top0} vs {top2}");
+    // a (sin - sin²) peaks at a / 4 of the lift where sin = 1/2: 25 mm of the 50 at a = 2 (sampled per tick)
+    // (the chest-frame z: the lift times the cosine of the hip pitch offset)
+    let expected = p0.foot_height / 2.0 * p0.hip_pitch_offset.cos();
+    assert!(
+        (most_ahead - expected).abs() < 1e-3,
+        "ahead by {most_ahead} m, expected {expected}"
+    );
+    // only in the rising halves: about half the single-support ticks (one more per swing at most, where a tick
+    // falls on the top)
+    let single = a.iter().filter(|x| x.0 != Support::Double).count();
+    let swings = a
+        .windows(2)
+        .filter(|w| w[0].0 == Support::Double && w[1].0 != Support::Double)
+        .count();
+    assert!(
+        changed > single * 2 / 5 && changed <= single / 2 + swings,
+        "{changed} of {single} in {swings} swings"
+    );
+}
+
+#[test]
+fn darwin_compliance_compensation_lifts_the_swing_side_straightens_the_stance_knee_and_ramps_in() {
+    // hsl's compliance compensation (gain x quasi-static load torque / stiffness), against the same walk
+    // without it: in single support the stance hip roll turns as the pelvis offset does (raising the swing
+    // side: the sag under the body's weight that lowers it), the stance knee straightens; the offsets are
+    // linear in the gain and ramp in after the blend without a jump (they change at once only where the plan
+    // moves the weight onto the stance sole, at the start of a single support).
+    let mut off = DarwinParams::builtin();
+    off.hsl.compliance.gain = 0.0;
+    let mut on = off.clone();
+    on.hsl.compliance.gain = 0.5;
+    let mut on2 = off.clone();
+    on2.hsl.compliance.gain = 1.0;
+    let n = 800;
+    let (a, b, c) = (darwin_run(&off, n), darwin_run(&on, n), darwin_run(&on2, n));
+    let body = hsl_motion::BodyModel::builtin().unwrap();
+    let (rj, lj) = (body.leg_joints(Side::Right), body.leg_joints(Side::Left));
+    let (mut hip, mut knee, mut singles) = (0.0f64, 0.0f64, 0);
+    let mut prev = [0.0; NUM_JOINTS];
+    let mut biggest_step = 0.0f64;
+    for k in 0..n {
+        let d: [f64; NUM_JOINTS] = std::array::from_fn(|j| b[k].2[j] - a[k].2[j]);
+        let d2: [f64; NUM_JOINTS] = std::array::from_fn(|j| c[k].2[j] - a[k].2[j]);
+        // continuous within each support phase (the weight moves to the stance sole when the swing starts)
+        if k == 0 || a[k].0 == a[k - 1].0 {
+            for j in 0..NUM_JOINTS {
+                biggest_step = biggest_step.max((d[j] - prev[j]).abs());
+            }
+        }
+        prev = d;
+        if k > 400 {
+            for j in 0..NUM_JOINTS {
+                assert!((d2[j] - 2.0 * d[j]).abs() < 1e-9, "tick {k} joint {j}");
+            }
+        }
+        if k > 300 && a[k].0 == Support::Right {
+            // the pelvis offset's sign on the right (stance) hip roll raises the left side
+            hip = hip.max(d[rj[1]]);
+            knee = knee.min(d[rj[3]]);
+            assert!(d[rj[1]] > 0.0, "tick {k}: {}", d[rj[1]]);
+            assert!(d[rj[3]] < 0.0, "tick {k}: {}", d[rj[3]]);
+            singles += 1;
+        }
+        if k > 300 && a[k].0 == Support::Left {
+            assert!(d[lj[1]] < 0.0 && d[lj[3]] < 0.0, "tick {k}");
+        }
+    }
+    assert!(singles > 100);
+    // about 0.5 x 3.5 N m / 42.8 N m/rad at the hip roll (the sag measured was 0.08 rad at gain 0)
+    assert!((0.02..0.08).contains(&hip), "{hip}");
+    assert!((-0.1..-0.005).contains(&knee), "{knee}");
+    assert!(biggest_step < 0.01, "a jump of {biggest_step} rad");
 }
