@@ -12,7 +12,9 @@
 //!   `[Walking Config]` (mm, degrees, ms) and the OP3 `op3_walking_module` `param.yaml` (m, degrees, ms),
 //!   converted to SI once on reading, so a team's tuned file runs unchanged. Gyro feedback from the CM730's
 //!   raw counts, as the framework sees them: against zero-rate counts measured standing, as its
-//!   `MotionManager` does at start-up ([`GyroCalibration`]).
+//!   `MotionManager` does at start-up ([`GyroCalibration`]). hsl's extensions, off unless a `config.ini`'s
+//!   `[hsl Walking]` section sets them ([`DarwinExtensions`]): the swing foot leaving the floor at speed and
+//!   the ZMP walk's compliance compensation; the MRL-HSL's file turns both on.
 //! - [`ZmpWalk`]: ZMP preview control on the cart-table model (Kajita et al. 2003: gains from the discrete
 //!   Riccati equation, computed once at construction, [`PreviewGains`]) with a footstep planner for the same
 //!   command, the whole-body centre of mass (from the URDF's link masses) placed on the cart's.

@@ -516,3 +516,64 @@ fn zmp_swing_foot_leaving_at_speed_and_the_chest_leading_lift_higher_and_unload_
         on.touchdowns
     );
 }
+
+/// The Darwin walk with `params` (seed 1, default options), 5 s at 0.3 m/s.
+fn darwin_walk_at_0_3(params: hsl_motion::DarwinParams) -> WalkSummary {
+    use hsl_motion::{BodyModel, DarwinWalk, WalkSettings, Walker};
+    let walker = Walker::Darwin(Box::new(
+        DarwinWalk::new(
+            std::sync::Arc::new(BodyModel::builtin().unwrap()),
+            params,
+            WalkSettings::builtin(),
+        )
+        .unwrap(),
+    ));
+    let mut sim = Sim::builtin(1).unwrap();
+    let schedule = CommandSchedule::constant(WalkCommand::walk(0.3, 0.0, 0.0));
+    let mut w =
+        WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
+    w.run_for(&mut sim, 5.0).unwrap();
+    w.summary(&sim)
+}
+
+#[test]
+fn darwin_swing_lift_off_and_compliance_compensation_lift_the_swing_foot_to_80_percent() {
+    // The MRL-HSL config.ini's [hsl Walking] (swing_lift_off = 2, compliance_gain = 0.5) against the same
+    // gait without the section (the ROBOTIS module's). Measured on seed 1 (median lift of the 50 mm; COP in
+    // the stance sole; touchdowns within 20 ms): on 81 %, 98.6 %, 16 of 16; off 72 %, 85.0 %, 16 of 16
+    // (seeds 0, 2: on 81, 80 %; off 71, 71 %). Without them the stance hip roll sags ~0.08 rad under the
+    // body's weight and the swing knee and hip pitch, starting from rest, lag 0.27 and 0.35 rad at mid-swing.
+    let on_params = hsl_motion::DarwinParams::builtin();
+    assert!(on_params.hsl.compliance.gain > 0.0 && on_params.hsl.swing_lift_off > 0.0);
+    let mut off_params = on_params.clone();
+    off_params.hsl = hsl_motion::DarwinExtensions::default();
+    let (on, off) = (
+        darwin_walk_at_0_3(on_params),
+        darwin_walk_at_0_3(off_params),
+    );
+    println!("on\n{on}off\n{off}");
+    assert_eq!(on.fell_at, None, "{on}");
+    let (lift_on, lift_off) = (
+        on.median_lift_ratio.unwrap(),
+        off.median_lift_ratio.unwrap(),
+    );
+    assert!(
+        lift_on >= 0.78 && lift_on > lift_off + 0.06,
+        "lift {lift_on} on, {lift_off} off"
+    );
+    let (cop_on, cop_off) = (
+        on.cop_in_stance_sole.unwrap(),
+        off.cop_in_stance_sole.unwrap(),
+    );
+    assert!(
+        cop_on >= 0.93 && cop_on > cop_off + 0.08,
+        "COP in the sole {cop_on} on, {cop_off} off"
+    );
+    assert!(
+        on.touchdowns_within_20ms * 10 >= on.touchdowns * 9,
+        "{} of {} touchdowns within 20 ms\n{on}",
+        on.touchdowns_within_20ms,
+        on.touchdowns
+    );
+    assert!(on.lateral_drift.abs() < 0.1, "{on}");
+}
