@@ -82,7 +82,11 @@ def test_bad_parameter_files_raise_typed_errors_naming_the_line(tmp_path):
             WalkParams.from_file(f)
     f = tmp_path / "bad.ini"
     f.write_text("[Walking Config]\nfoot_hieght = 30\n")
-    assert WalkParams.from_file(f, unknown_keys="ignore") == WalkParams()
+    # every named parameter keeps the built-in value; hsl's [hsl Walking] extensions (not named parameters)
+    # come from the file alone, so this file without the section runs the ROBOTIS gait: not equal as a whole
+    loaded = WalkParams.from_file(f, unknown_keys="ignore")
+    assert loaded.to_dict() == WalkParams().to_dict()
+    assert loaded != WalkParams()
     with pytest.raises(ValueError):
         WalkParams.from_file(f, unknown_keys="maybe")
     f = tmp_path / "param.yaml"
@@ -110,7 +114,8 @@ def test_tick_walks_the_plan_forward_at_the_command():
     assert w.gait == "darwin" and w.control_period == pytest.approx(0.008)
     out = run_ticks(w, 1.0)
     assert not out.walking and out.steps == 0
-    np.testing.assert_allclose(out.goals, w.ready_pose, atol=1e-9)  # standing in the ready pose
+    # standing in the ready pose (plus the joint offsets: the built-in gait's compliance compensation)
+    np.testing.assert_allclose(out.goals - out.joint_offsets, w.ready_pose, atol=1e-9)
     w.command(0.2)
     w.start()
     assert w.commanded == (True, 0.2, 0.0, 0.0)

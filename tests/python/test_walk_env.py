@@ -39,13 +39,15 @@ def test_registered_and_check_env_passes():
 
 def test_zero_residual_walks_at_the_command():
     # The engine's own walk: measured 1.157 m forward (4 s, nominal robot) and 1.04-1.19 m over seeds 0-3
-    # with randomization, lateral < 0.15 m, mean reward 1.48-1.56 of at most 2.5.
+    # with randomization, lateral < 0.15 m, mean reward 1.48-1.56 of at most 2.5. With the MRL-HSL config.ini's
+    # [hsl Walking] extensions (swing lift-off, compliance compensation), seed 0: 1.117 m, mean reward 1.705
+    # (nominal) and 1.145 m, lateral 0.148 m, 1.631 (randomized).
     for randomize in (False, True):
         env = gym.make("hsl/Walk-v0", randomize=randomize)
         obs, rewards, terminated, moved = rollout(env, seed=0, steps=100)
         assert not terminated, f"fell (randomize={randomize})"
         assert 0.95 < moved[0] < 1.3 and abs(moved[1]) < 0.2, moved
-        assert 1.35 < rewards.mean() < 1.7, rewards.mean()
+        assert 1.35 < rewards.mean() < 1.85, rewards.mean()
         assert all(env.observation_space.contains(o) for o in obs)
         np.testing.assert_allclose(obs[-1][34:37], [0.3, 0.0, 0.0], atol=1e-6)  # the command is observed
 
