@@ -12,7 +12,10 @@
 //!   `[Walking Config]` (mm, degrees, ms) and the OP3 `op3_walking_module` `param.yaml` (m, degrees, ms),
 //!   converted to SI once on reading, so a team's tuned file runs unchanged. Gyro feedback from the CM730's
 //!   raw counts, as the framework sees them: against zero-rate counts measured standing, as its
-//!   `MotionManager` does at start-up ([`GyroCalibration`]).
+//!   `MotionManager` does at start-up ([`GyroCalibration`]). hsl's extensions, off unless a `config.ini`'s
+//!   `[hsl Walking]` section sets them ([`DarwinExtensions`]): the swing foot leaving the floor at speed and
+//!   the ZMP walk's compliance compensation; off in the built-in gait, on with `hsl_extensions.ini`
+//!   ([`DarwinParams::builtin_with_extensions`]).
 //! - [`ZmpWalk`]: ZMP preview control on the cart-table model (Kajita et al. 2003: gains from the discrete
 //!   Riccati equation, computed once at construction, [`PreviewGains`]) with a footstep planner for the same
 //!   command, the whole-body centre of mass (from the URDF's link masses) placed on the cart's.
@@ -92,14 +95,14 @@ pub use body_model::{
 pub use command::{CommandFilter, CommandLimits, WalkCommand};
 pub use common::{GRAVITY, InitBlend, Planar, wrap};
 pub use darwin_params::{
-    BUILTIN_CONFIG_INI, CM730_GYRO_COUNTS_PER_RAD_S, DarwinParams, OP3_BALANCE_INTERNAL_GAIN,
-    UnknownKeys,
+    BUILTIN_CONFIG_INI, CM730_GYRO_COUNTS_PER_RAD_S, DarwinExtensions, DarwinParams,
+    HSL_EXTENSIONS_INI, OP3_BALANCE_INTERNAL_GAIN, UnknownKeys,
 };
 pub use darwin_walk::{DarwinState, DarwinWalk};
 pub use error::MotionError;
 pub use leg_solver::{REACH_MARGIN, solve_leg};
 pub use output::{LegStatus, MotionOutput, Support};
-pub use param_files::WALKING_SECTION;
+pub use param_files::{HSL_SECTION, WALKING_SECTION};
 pub use preview::{CartState, PreviewGains};
 pub use settings::{BUILTIN_WALK_TOML, IkPolicy, WalkSettings};
 pub use walker::{Gait, TickInput, Walker, WalkerState, WalkingEngine};
