@@ -485,6 +485,32 @@ fn zmp_walk_with_timing(on: bool) -> WalkSummary {
     w.summary(&sim)
 }
 
+/// Asserts that the walk `on` lifts the swing foot at least `lift.0` of the plan (median) and `lift.1` more than
+/// `off`, and keeps the COP in the stance sole at least `cop.0` of the single support and `cop.1` more than `off`.
+fn assert_lift_and_cop_gain(
+    on: &WalkSummary,
+    off: &WalkSummary,
+    lift: (f64, f64),
+    cop: (f64, f64),
+) {
+    let (lift_on, lift_off) = (
+        on.median_lift_ratio.unwrap(),
+        off.median_lift_ratio.unwrap(),
+    );
+    assert!(
+        lift_on >= lift.0 && lift_on > lift_off + lift.1,
+        "lift {lift_on} on, {lift_off} off"
+    );
+    let (cop_on, cop_off) = (
+        on.cop_in_stance_sole.unwrap(),
+        off.cop_in_stance_sole.unwrap(),
+    );
+    assert!(
+        cop_on >= cop.0 && cop_on > cop_off + cop.1,
+        "COP in the sole {cop_on} on, {cop_off} off"
+    );
+}
+
 #[test]
 fn zmp_swing_foot_leaving_at_speed_and_the_chest_leading_lift_higher_and_unload_sooner() {
     let (on, off) = (zmp_walk_with_timing(true), zmp_walk_with_timing(false));
@@ -496,22 +522,7 @@ fn zmp_swing_foot_leaving_at_speed_and_the_chest_leading_lift_higher_and_unload_
     // off 66 and 63 %, 87.4 and 84.3 %, 9 and 6 of 10). The servos cannot follow a lift that starts at rest
     // (the knee would need 9 rad/s), and a body that lags its goals by ~50 ms still stands on the foot the plan
     // lifts.
-    let (lift_on, lift_off) = (
-        on.median_lift_ratio.unwrap(),
-        off.median_lift_ratio.unwrap(),
-    );
-    assert!(
-        lift_on >= 0.8 && lift_on > lift_off + 0.15,
-        "lift {lift_on} on, {lift_off} off"
-    );
-    let (cop_on, cop_off) = (
-        on.cop_in_stance_sole.unwrap(),
-        off.cop_in_stance_sole.unwrap(),
-    );
-    assert!(
-        cop_on >= 0.82 && cop_on > cop_off + 0.04,
-        "COP in the sole {cop_on} on, {cop_off} off"
-    );
+    assert_lift_and_cop_gain(&on, &off, (0.8, 0.15), (0.82, 0.04));
     assert!(
         on.touchdowns_within_20ms * 10 >= on.touchdowns * 8
             && off.touchdowns_within_20ms * 2 < off.touchdowns,
@@ -585,22 +596,7 @@ fn darwin_swing_lift_off_and_compliance_compensation_lift_the_swing_foot_to_80_p
     );
     println!("on\n{on}off\n{off}");
     assert_eq!(on.fell_at, None, "{on}");
-    let (lift_on, lift_off) = (
-        on.median_lift_ratio.unwrap(),
-        off.median_lift_ratio.unwrap(),
-    );
-    assert!(
-        lift_on >= 0.78 && lift_on > lift_off + 0.06,
-        "lift {lift_on} on, {lift_off} off"
-    );
-    let (cop_on, cop_off) = (
-        on.cop_in_stance_sole.unwrap(),
-        off.cop_in_stance_sole.unwrap(),
-    );
-    assert!(
-        cop_on >= 0.93 && cop_on > cop_off + 0.08,
-        "COP in the sole {cop_on} on, {cop_off} off"
-    );
+    assert_lift_and_cop_gain(&on, &off, (0.78, 0.06), (0.93, 0.08));
     assert!(
         on.touchdowns_within_20ms * 10 >= on.touchdowns * 9,
         "{} of {} touchdowns within 20 ms\n{on}",
