@@ -348,21 +348,25 @@ fn a_seed_gives_one_recording_byte_for_byte() {
     assert!(a != c, "another seed, the same bytes");
 }
 
+/// The built-in robot (seed 1) and a driver of `walker`, commanded 0.3 m/s forward (default options).
+fn driver_at_0_3(walker: hsl_motion::Walker) -> (Sim, WalkDriver) {
+    let mut sim = Sim::builtin(1).unwrap();
+    let schedule = CommandSchedule::constant(WalkCommand::walk(0.3, 0.0, 0.0));
+    let w = WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
+    (sim, w)
+}
+
 /// The built-in robot (seed 1) and a driver of the ZMP walk with `params`, commanded 0.3 m/s forward.
 fn zmp_walk_at_0_3(params: ZmpParams) -> (Sim, WalkDriver) {
     use hsl_motion::{BodyModel, WalkSettings, Walker, ZmpWalk};
-    let walker = Walker::Zmp(Box::new(
+    driver_at_0_3(Walker::Zmp(Box::new(
         ZmpWalk::new(
             std::sync::Arc::new(BodyModel::builtin().unwrap()),
             params,
             WalkSettings::builtin(),
         )
         .unwrap(),
-    ));
-    let mut sim = Sim::builtin(1).unwrap();
-    let schedule = CommandSchedule::constant(WalkCommand::walk(0.3, 0.0, 0.0));
-    let w = WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
-    (sim, w)
+    )))
 }
 
 /// Mean |encoder - planned angle| of the stance leg's hip roll, knee and ankle roll over the single supports
@@ -563,18 +567,14 @@ fn zmp_walk_meets_the_cop_and_touchdown_targets_on_seed_1() {
 /// The Darwin walk with `params` (seed 1, default options), 5 s at 0.3 m/s.
 fn darwin_walk_at_0_3(params: hsl_motion::DarwinParams) -> WalkSummary {
     use hsl_motion::{BodyModel, DarwinWalk, WalkSettings, Walker};
-    let walker = Walker::Darwin(Box::new(
+    let (mut sim, mut w) = driver_at_0_3(Walker::Darwin(Box::new(
         DarwinWalk::new(
             std::sync::Arc::new(BodyModel::builtin().unwrap()),
             params,
             WalkSettings::builtin(),
         )
         .unwrap(),
-    ));
-    let mut sim = Sim::builtin(1).unwrap();
-    let schedule = CommandSchedule::constant(WalkCommand::walk(0.3, 0.0, 0.0));
-    let mut w =
-        WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
+    )));
     w.run_for(&mut sim, 5.0).unwrap();
     w.summary(&sim)
 }
