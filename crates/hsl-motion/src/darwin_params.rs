@@ -103,28 +103,49 @@ pub struct DarwinExtensions {
     pub swing_lift_off: f64,
 }
 
-/// The keys of [`DarwinExtensions`] (the `[hsl Walking]` section), comma-separated (for errors).
-pub(crate) const EXTENSION_KEYS: &str = "swing_lift_off, compliance_gain, compliance_hip_yaw, \
-     compliance_hip_roll, compliance_hip_pitch, compliance_knee, compliance_ankle_pitch, compliance_ankle_roll";
+/// The keys of [`DarwinExtensions`] (the `[hsl Walking]` section), in [`DarwinExtensions::field`]'s order:
+/// the lift-off, the compliance gain, then the six stiffnesses in chain order (as
+/// [`ZmpCompliance::stiffness`]).
+pub(crate) const EXTENSION_KEYS: [&str; 8] = [
+    "swing_lift_off",
+    "compliance_gain",
+    "compliance_hip_yaw",
+    "compliance_hip_roll",
+    "compliance_hip_pitch",
+    "compliance_knee",
+    "compliance_ankle_pitch",
+    "compliance_ankle_roll",
+];
 
 impl DarwinExtensions {
+    /// The value of [`EXTENSION_KEYS`]`[i]`.
+    fn field(&mut self, i: usize) -> &mut f64 {
+        let c = &mut self.compliance;
+        match i {
+            0 => &mut self.swing_lift_off,
+            1 => &mut c.gain,
+            2 => &mut c.hip_yaw,
+            3 => &mut c.hip_roll,
+            4 => &mut c.hip_pitch,
+            5 => &mut c.knee,
+            6 => &mut c.ankle_pitch,
+            _ => &mut c.ankle_roll,
+        }
+    }
+
     /// Sets the extension `key` (as written in the file, case-insensitive) to `value` [SI]; false for a key
     /// that is not an extension.
     pub(crate) fn set(&mut self, key: &str, value: f64) -> bool {
-        let c = &mut self.compliance;
-        let field = match key.to_ascii_lowercase().as_str() {
-            "swing_lift_off" => &mut self.swing_lift_off,
-            "compliance_gain" => &mut c.gain,
-            "compliance_hip_yaw" => &mut c.hip_yaw,
-            "compliance_hip_roll" => &mut c.hip_roll,
-            "compliance_hip_pitch" => &mut c.hip_pitch,
-            "compliance_knee" => &mut c.knee,
-            "compliance_ankle_pitch" => &mut c.ankle_pitch,
-            "compliance_ankle_roll" => &mut c.ankle_roll,
-            _ => return false,
-        };
-        *field = value;
-        true
+        match EXTENSION_KEYS
+            .iter()
+            .position(|k| k.eq_ignore_ascii_case(key))
+        {
+            Some(i) => {
+                *self.field(i) = value;
+                true
+            }
+            None => false,
+        }
     }
 
     /// The first value out of range: (key, value, unit, what is wrong).
@@ -138,14 +159,7 @@ impl DarwinExtensions {
                 "must be in [0, 1.5] (0: off; 1 puts back the whole expected sag)",
             ));
         }
-        for (key, k) in [
-            ("compliance_hip_yaw", c.hip_yaw),
-            ("compliance_hip_roll", c.hip_roll),
-            ("compliance_hip_pitch", c.hip_pitch),
-            ("compliance_knee", c.knee),
-            ("compliance_ankle_pitch", c.ankle_pitch),
-            ("compliance_ankle_roll", c.ankle_roll),
-        ] {
+        for (&key, k) in EXTENSION_KEYS[2..].iter().zip(c.stiffness()) {
             if !(k > 0.0 && k.is_finite()) {
                 return Some((key, k, "N m/rad", "must be a positive stiffness"));
             }

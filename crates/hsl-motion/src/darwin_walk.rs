@@ -645,15 +645,10 @@ impl DarwinWalk {
             grf[s] = (weight * share, at);
         }
         let tau = self.body.leg_load_torques(q, frames, &-up, &grf)?;
-        let cp = &self.params.hsl.compliance;
-        let k = cp.stiffness();
-        let gain = cp.gain * ramp;
-        for side in [Side::Right, Side::Left] {
-            let s = side as usize;
-            for (m, &j) in self.body.leg_joints(side).iter().enumerate() {
-                offsets[j] += gain * tau[s][m] / k[m];
-            }
-        }
+        self.params
+            .hsl
+            .compliance
+            .add_offsets(&self.body, &tau, ramp, offsets);
         Ok(())
     }
 

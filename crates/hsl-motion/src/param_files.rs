@@ -332,7 +332,7 @@ fn apply_extensions(
                 line: e.line,
                 key: e.key.to_string(),
                 section: format!("[{HSL_SECTION}]"),
-                known: EXTENSION_KEYS.to_string(),
+                known: EXTENSION_KEYS.join(", "),
             });
         }
         if let Some((key, value, unit, what)) = params.hsl.first_invalid()

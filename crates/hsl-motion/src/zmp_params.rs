@@ -94,6 +94,25 @@ pub struct ZmpCompliance {
 }
 
 impl ZmpCompliance {
+    /// Adds `gain · ramp · τ / stiffness` to each leg joint's offset: `tau` the legs' load torques in chain
+    /// order ([`crate::BodyModel::leg_load_torques`], index [`Side`] as usize), `ramp` in [0, 1].
+    pub fn add_offsets(
+        &self,
+        body: &crate::BodyModel,
+        tau: &[[f64; 6]; 2],
+        ramp: f64,
+        offsets: &mut [f64; hsl_kin::NUM_JOINTS],
+    ) {
+        let k = self.stiffness();
+        let gain = self.gain * ramp;
+        for side in [hsl_kin::Side::Right, hsl_kin::Side::Left] {
+            let s = side as usize;
+            for (m, &j) in body.leg_joints(side).iter().enumerate() {
+                offsets[j] += gain * tau[s][m] / k[m];
+            }
+        }
+    }
+
     /// The stiffness of the leg joints in chain order (hip yaw .. ankle roll) [N m/rad].
     pub fn stiffness(&self) -> [f64; 6] {
         [

@@ -988,14 +988,9 @@ impl ZmpWalk {
         }
         let down = chest_from_odom.rotation * Vector3::new(0.0, 0.0, -1.0);
         let tau = self.body.leg_load_torques(q, frames, &down, &grf)?;
-        let k = self.params.compliance.stiffness();
-        let gain = self.params.compliance.gain * compliance_in;
-        for side in [Side::Right, Side::Left] {
-            let s = side as usize;
-            for (m, &j) in self.body.leg_joints(side).iter().enumerate() {
-                offsets[j] += gain * tau[s][m] / k[m];
-            }
-        }
+        self.params
+            .compliance
+            .add_offsets(&self.body, &tau, compliance_in, offsets);
         Ok(())
     }
 
