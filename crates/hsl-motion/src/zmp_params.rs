@@ -63,6 +63,18 @@ pub struct ZmpBalance {
     /// walking backwards [1].
     #[serde(default = "one")]
     pub swing_pitch: f64,
+    /// Stance hip pitch offset per rad of the chest's sensed pitch (0 in a file without it: off) [1]. The
+    /// chest's pitch is the gyro's pitch rate integrated with a leak over `pitch_time` (so a residual
+    /// zero-rate offset `b` gives a constant `b · pitch_time`, not a ramp); the offset, on the stance leg in
+    /// single support and on both legs in double support, pitches the chest back toward the plan's lean. It
+    /// is scaled by the step's share of `max_step_forward` (none stepping sideways, back or in place). The
+    /// chest of the walk without it leans 0.03-0.05 rad less than planned and rocks back at each touchdown,
+    /// so that at 0.2-0.25 m/s the new stance foot still rests on its heel edge as its single support begins.
+    #[serde(default)]
+    pub hip_pitch: f64,
+    /// Time constant of the leak of that pitch integral [s] (1 in a file without it).
+    #[serde(default = "one")]
+    pub pitch_time: f64,
 }
 
 fn one() -> f64 {
@@ -245,7 +257,7 @@ impl ZmpParams {
 
     /// The parameter names as `zmp.toml` writes them (tables dotted: `preview.horizon`, `balance.knee`), with
     /// their SI units.
-    pub const NAMES: [(&'static str, &'static str); 36] = [
+    pub const NAMES: [(&'static str, &'static str); 38] = [
         ("step_period", "s"),
         ("dsp_ratio", ""),
         ("com_height", "m"),
@@ -275,6 +287,8 @@ impl ZmpParams {
         ("balance.hip_roll", "s"),
         ("balance.ankle_roll", "s"),
         ("balance.swing_pitch", ""),
+        ("balance.hip_pitch", ""),
+        ("balance.pitch_time", "s"),
         ("compliance.gain", ""),
         ("compliance.hip_yaw", "N m/rad"),
         ("compliance.hip_roll", "N m/rad"),
@@ -315,6 +329,8 @@ impl ZmpParams {
             "balance.hip_roll" => &mut self.balance.hip_roll,
             "balance.ankle_roll" => &mut self.balance.ankle_roll,
             "balance.swing_pitch" => &mut self.balance.swing_pitch,
+            "balance.hip_pitch" => &mut self.balance.hip_pitch,
+            "balance.pitch_time" => &mut self.balance.pitch_time,
             "compliance.gain" => &mut self.compliance.gain,
             "compliance.hip_yaw" => &mut self.compliance.hip_yaw,
             "compliance.hip_roll" => &mut self.compliance.hip_roll,
@@ -359,7 +375,7 @@ impl ZmpParams {
         let nonneg = |v: f64| v.is_finite() && v >= 0.0;
         let finite = |v: f64| v.is_finite();
         let cp = &self.compliance;
-        let checks: [(&str, f64, &'static str, bool, &str); 36] = [
+        let checks: [(&str, f64, &'static str, bool, &str); 38] = [
             (
                 "step_period",
                 self.step_period,
@@ -564,6 +580,21 @@ impl ZmpParams {
                 "",
                 (0.0..=1.0).contains(&self.balance.swing_pitch),
                 "must be in [0, 1]",
+            ),
+            (
+                "balance.hip_pitch",
+                self.balance.hip_pitch,
+                "",
+                (0.0..=5.0).contains(&self.balance.hip_pitch),
+                "must be in [0, 5]",
+            ),
+            (
+                "balance.pitch_time",
+                self.balance.pitch_time,
+                "s",
+                self.balance.pitch_time.is_finite()
+                    && (0.01..=100.0).contains(&self.balance.pitch_time),
+                "must be in [0.01, 100]",
             ),
             (
                 "compliance.gain",

@@ -106,6 +106,9 @@ struct Core {
     /// How much of the compliance compensation is applied [0, 1]: it ramps in over [`COMPLIANCE_RAMP`] after
     /// the init blend (which has none), so the goals do not jump when the blend ends.
     compliance_in: f64,
+    /// The chest's pitch sensed by the gyro, forward positive: its pitch rate integrated with a leak over
+    /// `balance.pitch_time` [rad].
+    chest_pitch: f64,
     clock: f64,
     steps: u64,
 }
@@ -308,6 +311,7 @@ impl ZmpWalk {
                 com_in_chest: Vector3::zeros(),
                 gyro: GyroCalibration::default(),
                 compliance_in: 1.0,
+                chest_pitch: 0.0,
                 clock: 0.0,
                 steps: 0,
             },
@@ -894,6 +898,20 @@ impl ZmpWalk {
                 share,
                 &mut offsets,
             );
+            // the chest's pitch (fb is the backward pitch rate), and the stance hip pitch against it
+            let b = &self.params.balance;
+            c.chest_pitch += -fb * dt - c.chest_pitch * dt / b.pitch_time;
+            if b.hip_pitch > 0.0 && self.params.max_step_forward > 0.0 {
+                let step = c.support.body.relative(&c.next.body).x;
+                let forward = (step / self.params.max_step_forward).clamp(0.0, 1.0);
+                let offset = b.hip_pitch * forward * c.chest_pitch;
+                for side in [Side::Right, Side::Left] {
+                    if support == Support::Double || side == c.support.side {
+                        let j = self.body.leg_joints(side)[2];
+                        offsets[j] += self.signs.leg[side as usize][2] * offset;
+                    }
+                }
+            }
         }
         finish_goals(&self.body, &q, &offsets, out);
         out.chest_from_sole = soles;
@@ -1219,6 +1237,72 @@ mod tests {
             }
         }
         assert!(single > 100 && double > 100, "{single} {double}");
+    }
+
+    /// `balance.hip_pitch`: the gyro's pitch rate, integrated with the leak of `balance.pitch_time`, offsets
+    /// the stance hip pitch (both hips in double support) by the step's forward share of it, and nothing else;
+    /// stepping sideways it offsets nothing.
+    #[test]
+    fn the_stance_hip_pitch_counters_the_sensed_chest_pitch_on_forward_steps_only() {
+        let mut settings = WalkSettings::builtin();
+        settings.gyro_center = Some([512.0; 3]);
+        let walk = |g: f64| {
+            let mut p = ZmpParams::builtin();
+            p.balance.hip_pitch = g;
+            p.balance.pitch_time = 0.5;
+            ZmpWalk::new(Arc::new(BodyModel::builtin().unwrap()), p, settings.clone()).unwrap()
+        };
+        let (on, off) = (walk(1.0), walk(0.0));
+        let raw = [530, 500, 512];
+        // the chest's forward pitch rate these counts read
+        let rate = on.body().gyro().chest_rate(&raw, &[512.0; 3]).y;
+        assert!(rate.abs() > 0.1, "{rate}");
+        for (command, forward) in [
+            (WalkCommand::walk(0.3, 0.0, 0.0), true),
+            (WalkCommand::walk(0.0, 0.1, 0.0), false),
+        ] {
+            let input = TickInput {
+                dt: 0.008,
+                command,
+                sensors: SensorReading {
+                    gyro_raw: Some(raw),
+                },
+            };
+            let (mut sa, mut sb) = (on.new_state(), off.new_state());
+            let (mut a, mut b) = (MotionOutput::default(), MotionOutput::default());
+            let (mut pitch, mut full) = (0.0, 0);
+            for tick in 0..400 {
+                on.tick(&mut sa, &input, &mut a).unwrap();
+                off.tick(&mut sb, &input, &mut b).unwrap();
+                pitch += rate * 0.008 - pitch * 0.008 / 0.5;
+                assert_eq!(a.support, b.support);
+                let stance = match a.support {
+                    Support::Right => Some(Side::Right),
+                    Support::Left => Some(Side::Left),
+                    Support::Double => None,
+                };
+                for side in [Side::Right, Side::Left] {
+                    let sign = on.signs.leg[side as usize][2];
+                    for (k, &j) in on.body().leg_joints(side).iter().enumerate() {
+                        let d = a.joint_offsets[j] - b.joint_offsets[j];
+                        if k != 2 || !forward || stance.is_some_and(|s| s != side) {
+                            assert!(d.abs() < 1e-12, "tick {tick} {side:?} joint {k}: {d}");
+                            continue;
+                        }
+                        // a share in [0, 1] of the integral, of its sign
+                        let share = sign * d / pitch;
+                        assert!(
+                            (-1e-9..=1.0 + 1e-9).contains(&share),
+                            "tick {tick}: {share}"
+                        );
+                        full += (share > 1.0 - 1e-9) as usize;
+                    }
+                }
+            }
+            // the leak bounds the integral of a constant rate (a residual zero-rate offset) at rate x time
+            assert!((pitch - rate * 0.5).abs() < 1e-3 * rate.abs(), "{pitch}");
+            assert_eq!(full > 100, forward, "{full}");
+        }
     }
 
     /// With `com_lead` the centre of mass is placed sideways where it is `com_lead` later without it (under a

@@ -590,6 +590,47 @@ fn zmp_walk_meets_the_cop_and_touchdown_targets_on_seed_1() {
     );
 }
 
+/// `balance.hip_pitch` (zmp.toml): without it the chest leans 0.03-0.05 rad less than planned and rocks back
+/// at each touchdown, and at 0.2 m/s the new stance foot still rests on its heel edge (its COP behind the sole)
+/// for the first ~30 ms of its single support. The stance hip pitch against the gyro's leaky pitch integral
+/// keeps the COP in the sole (seed 1, 6 s at 0.2 m/s; measured 96.7 % on, 91.0 % off; seeds 0, 2: 96.8 and
+/// 96.8 %, 91.4 and 91.6 %).
+#[test]
+fn zmp_stance_hip_pitch_against_the_sensed_chest_pitch_keeps_the_cop_in_the_sole_at_0_2_m_s() {
+    use hsl_motion::{BodyModel, WalkSettings, Walker, ZmpWalk};
+    let run = |hip_pitch: f64| {
+        let mut params = ZmpParams::builtin();
+        params.balance.hip_pitch = hip_pitch;
+        let walker = Walker::Zmp(Box::new(
+            ZmpWalk::new(
+                std::sync::Arc::new(BodyModel::builtin().unwrap()),
+                params,
+                WalkSettings::builtin(),
+            )
+            .unwrap(),
+        ));
+        let mut sim = Sim::builtin(1).unwrap();
+        let schedule = CommandSchedule::constant(WalkCommand::walk(0.2, 0.0, 0.0));
+        let mut w =
+            WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
+        w.run_for(&mut sim, 6.0).unwrap();
+        w.summary(&sim)
+    };
+    let builtin = ZmpParams::builtin().balance.hip_pitch;
+    assert!(builtin > 0.0, "{builtin}");
+    let (on, off) = (run(builtin), run(0.0));
+    println!("on\n{on}off\n{off}");
+    assert_eq!(on.fell_at, None, "{on}");
+    let (cop_on, cop_off) = (
+        on.cop_in_stance_sole.unwrap(),
+        off.cop_in_stance_sole.unwrap(),
+    );
+    assert!(
+        cop_on >= 0.95 && cop_on > cop_off + 0.03,
+        "COP in the sole {cop_on} on, {cop_off} off"
+    );
+}
+
 /// The Darwin walk with `params` (seed 1, default options), 5 s at 0.3 m/s.
 fn darwin_walk_at_0_3(params: hsl_motion::DarwinParams) -> WalkSummary {
     use hsl_motion::{BodyModel, DarwinWalk, WalkSettings, Walker};
