@@ -64,12 +64,14 @@ pub struct ZmpBalance {
     #[serde(default = "one")]
     pub swing_pitch: f64,
     /// Stance hip pitch offset per rad of the chest's sensed pitch (0 in a file without it: off) [1]. The
-    /// chest's pitch is the gyro's pitch rate integrated with a leak over `pitch_time` (so a residual
-    /// zero-rate offset `b` gives a constant `b · pitch_time`, not a ramp); the offset, on the stance leg in
-    /// single support and on both legs in double support, pitches the chest back toward the plan's lean. It
-    /// is scaled by the step's share of `max_step_forward` (none stepping sideways, back or in place). The
-    /// chest of the walk without it leans 0.03-0.05 rad less than planned and rocks back at each touchdown,
-    /// so that at 0.2-0.25 m/s the new stance foot still rests on its heel edge as its single support begins.
+    /// chest's pitch is the gyro's pitch rate integrated with a leak over `pitch_time`: its pitch about its
+    /// slow mean (the leak forgets a steady lean, and a residual zero-rate offset `b` gives a constant
+    /// `b · pitch_time`, not a ramp). The offset, on the stance leg in single support and on both legs in
+    /// double support, pitches the chest against its swings; it is scaled by the step's share of
+    /// `max_step_forward` (none stepping sideways, back or in place) and, as a balance term, off with the
+    /// gyro feedback. The chest of the walk without it leans 0.03-0.05 rad less than planned and rocks back
+    /// at each touchdown, so that at 0.2-0.25 m/s the new stance foot still rests on its heel edge as its
+    /// single support begins.
     #[serde(default)]
     pub hip_pitch: f64,
     /// Time constant of the leak of that pitch integral [s] (1 in a file without it).
