@@ -1191,17 +1191,30 @@ mod tests {
         );
     }
 
+    /// The foot a support stands on alone, if one.
+    fn stance_side(support: Support) -> Option<Side> {
+        match support {
+            Support::Right => Some(Side::Right),
+            Support::Left => Some(Side::Left),
+            Support::Double => None,
+        }
+    }
+
+    /// The built-in walk with `edit` applied to its parameters, its gyro centre given (512 counts): balance
+    /// feedback from the first tick.
+    fn calibrated_walk(edit: impl FnOnce(&mut ZmpParams)) -> ZmpWalk {
+        let mut settings = WalkSettings::builtin();
+        settings.gyro_center = Some([512.0; 3]);
+        let mut p = ZmpParams::builtin();
+        edit(&mut p);
+        ZmpWalk::new(Arc::new(BodyModel::builtin().unwrap()), p, settings).unwrap()
+    }
+
     /// With `balance.swing_pitch = 0` the swing leg loses exactly its knee and ankle pitch feedback in single
     /// support; the stance leg, the roll terms and double support keep theirs.
     #[test]
     fn swing_pitch_takes_the_pitch_feedback_off_the_swing_leg_only() {
-        let mut settings = WalkSettings::builtin();
-        settings.gyro_center = Some([512.0; 3]);
-        let walk = |w: f64| {
-            let mut p = ZmpParams::builtin();
-            p.balance.swing_pitch = w;
-            ZmpWalk::new(Arc::new(BodyModel::builtin().unwrap()), p, settings.clone()).unwrap()
-        };
+        let walk = |w: f64| calibrated_walk(|p| p.balance.swing_pitch = w);
         let (all, stance) = (walk(1.0), walk(0.0));
         let input = TickInput {
             dt: 0.008,
@@ -1218,11 +1231,7 @@ mod tests {
             all.tick(&mut sa, &input, &mut a).unwrap();
             stance.tick(&mut sb, &input, &mut b).unwrap();
             assert_eq!(a.support, b.support);
-            let swing = match a.support {
-                Support::Right => Some(Side::Left),
-                Support::Left => Some(Side::Right),
-                Support::Double => None,
-            };
+            let swing = stance_side(a.support).map(other);
             for side in [Side::Right, Side::Left] {
                 for (k, &j) in all.body().leg_joints(side).iter().enumerate() {
                     let d = b.joint_offsets[j] - a.joint_offsets[j];
@@ -1244,13 +1253,11 @@ mod tests {
     /// stepping sideways it offsets nothing.
     #[test]
     fn the_stance_hip_pitch_counters_the_sensed_chest_pitch_on_forward_steps_only() {
-        let mut settings = WalkSettings::builtin();
-        settings.gyro_center = Some([512.0; 3]);
         let walk = |g: f64| {
-            let mut p = ZmpParams::builtin();
-            p.balance.hip_pitch = g;
-            p.balance.pitch_time = 0.5;
-            ZmpWalk::new(Arc::new(BodyModel::builtin().unwrap()), p, settings.clone()).unwrap()
+            calibrated_walk(|p| {
+                p.balance.hip_pitch = g;
+                p.balance.pitch_time = 0.5;
+            })
         };
         let (on, off) = (walk(1.0), walk(0.0));
         let raw = [530, 500, 512];
@@ -1276,11 +1283,7 @@ mod tests {
                 off.tick(&mut sb, &input, &mut b).unwrap();
                 pitch += rate * 0.008 - pitch * 0.008 / 0.5;
                 assert_eq!(a.support, b.support);
-                let stance = match a.support {
-                    Support::Right => Some(Side::Right),
-                    Support::Left => Some(Side::Left),
-                    Support::Double => None,
-                };
+                let stance = stance_side(a.support);
                 for side in [Side::Right, Side::Left] {
                     let sign = on.signs.leg[side as usize][2];
                     for (k, &j) in on.body().leg_joints(side).iter().enumerate() {
