@@ -31,6 +31,10 @@
 //! peak, `swing_lift_off` makes it leave the floor at speed), and moves over the ground on a minimum-jerk
 //! profile in the middle `1 − 2 swing_flat` of the single support, so it lands without sliding; with
 //! `swing_toe_up` its sole pitches toe up in proportion to the lift, against the lag of the ankle pitch servo.
+//!
+//! Balance: the Darwin-style gyro terms on the knees, ankles and hip rolls (`[balance]`, the swing leg keeping
+//! `swing_pitch` of the pitch terms), and against the chest's pitch swings (the pitch rate integrated with the
+//! leak of `pitch_time`) the stance hip pitch, `hip_pitch` times the step's forward share.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
