@@ -451,8 +451,9 @@ fn compliance_compensation_puts_the_stance_leg_where_the_zmp_plan_has_it() {
     let (off, s_off) = zmp_stance_tracking(0.0);
     let (on, s_on) = zmp_stance_tracking(ZmpParams::builtin().compliance.gain);
     println!("off {off:?}\n{s_off}\non {on:?}\n{s_on}");
-    // Measured (rad, hip roll / knee / ankle roll): off 0.059 / 0.088 / 0.042, on (gain 0.6) 0.031 / 0.038 /
-    // 0.027 (before the gyro calibration fix and the gait retuned on it: off 0.052 / 0.101 / 0.041, on 0.037 /
+    // Measured (rad, hip roll / knee / ankle roll): off 0.061 / 0.078 / 0.043, on (gain 0.6) 0.033 / 0.036 /
+    // 0.028 (before `zmp_x` 0.005 and `balance.hip_pitch`: off 0.059 / 0.088 / 0.042, on 0.031 / 0.038 / 0.027;
+    // before the gyro calibration fix and the gait retuned on it: off 0.052 / 0.101 / 0.041, on 0.037 /
     // 0.048 / 0.032; with the swing foot rising from rest and level, the chest on the cart: off 0.052 / 0.075 /
     // 0.036, on 0.031 / 0.032 / 0.025): the servos sag under the body's weight by tau / stiffness, and 60 % of it is
     // put back. A sign
@@ -476,7 +477,8 @@ fn compliance_compensation_puts_the_stance_leg_where_the_zmp_plan_has_it() {
         off[2]
     );
     // With the leg where the plan has it, the weight is on the stance foot sooner: COP in the stance sole
-    // 74.1 % of the single support off, 94.7 % on (64.2 and 85.1 % before the gyro calibration fix; 65.5 and
+    // 80.7 % of the single support off, 97.9 % on (74.1 and 94.7 % before `zmp_x` 0.005 and
+    // `balance.hip_pitch`; 64.2 and 85.1 % before the gyro calibration fix; 65.5 and
     // 80.2 % with the former swing and chest timing).
     let (c_off, c_on) = (
         s_off.cop_in_stance_sole.unwrap(),
@@ -576,13 +578,15 @@ fn zmp_walk_meets_the_cop_and_touchdown_targets_on_seed_1() {
     let fwd = walk(1, &options, WalkCommand::walk(0.4, 0.0, 0.0), 8.0);
     println!("{fwd}");
     assert_eq!(fwd.fell_at, None, "{fwd}");
-    // Measured 95.2 % (seeds 2, 3: 95.3, 95.4 %); 84.6 % before (seeds 2, 3: 91.6, 93.8 %).
+    // Measured 98.5 % (seeds 2, 3: 98.1, 98.3 %; with `zmp_x` 0.005 and `balance.hip_pitch` 0.5, before them
+    // 95.2, 95.3, 95.4 %); 84.6 % before the calibration fix (seeds 2, 3: 91.6, 93.8 %).
     let cop = fwd.cop_in_stance_sole.unwrap();
     assert!(cop >= 0.94, "COP in the stance sole {cop}\n{fwd}");
     let back = walk(1, &options, WalkCommand::walk(-0.2, 0.0, 0.0), 6.0);
     println!("{back}");
     assert_eq!(back.fell_at, None, "{back}");
-    // Measured 13 of 13 within 20 ms, median -4 ms (seed 2 the same); before 2 of 13, -64 ms (seed 2: 3, -51).
+    // Measured 13 of 13 within 20 ms, median -1 ms (seed 2 the same; -4 ms before `zmp_x` 0.005); before the
+    // calibration fix 2 of 13, -64 ms (seed 2: 3, -51).
     assert!(
         back.touchdowns >= 12 && back.touchdowns_within_20ms * 10 >= back.touchdowns * 9,
         "{} of {} touchdowns within 20 ms\n{back}",
