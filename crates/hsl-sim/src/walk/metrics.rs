@@ -19,6 +19,16 @@ pub const NEAR_STALL: f64 = 0.9;
 pub const AIRBORNE: f64 = 5.0;
 /// A touchdown later than this after the planned one is not searched for [s].
 const TOUCHDOWN_WINDOW: f64 = 0.3;
+/// A touchdown is on time within this of the plan, either way [s] (the 20 ms).
+pub const TOUCHDOWN_ON_TIME: f64 = 0.02;
+
+/// Whether a touchdown `delay` [s] (simulated time minus planned, both read from [`Sim::time`], steps × dt) is
+/// within [`TOUCHDOWN_ON_TIME`]. The delay is a whole number of physics steps, but the clock's rounding leaves
+/// it off (5.149 − 5.129 s reads 0.020000000000000462 s): a nanosecond of slack keeps a touchdown exactly
+/// 20 ms off on time whatever the rounding, and moves nothing else (steps are ≥ 1 µs).
+pub fn on_time(delay: f64) -> bool {
+    delay.abs() <= TOUCHDOWN_ON_TIME + 1e-9
+}
 /// The feet in [`MotionOutput`] order (0 = right, 1 = left).
 const FEET: [(Side, &str); 2] = [(Side::Right, "r_sole"), (Side::Left, "l_sole")];
 
@@ -390,7 +400,7 @@ impl WalkMetrics {
             median_lift_ratio: median(&ratios),
             touchdowns: self.delays.len(),
             median_touchdown_delay: median(&self.delays),
-            touchdowns_within_20ms: self.delays.iter().filter(|d| d.abs() <= 0.02).count(),
+            touchdowns_within_20ms: self.delays.iter().filter(|&&d| on_time(d)).count(),
             near_stall_fraction: self.near_stall_steps as f64 / self.steps.max(1) as f64,
             worst_near_stall: worst,
             single_support_seconds: self.single_support_steps as f64 * sim.model().options.dt,
@@ -544,5 +554,32 @@ impl std::fmt::Display for WalkSummary {
                 .map_or("-".into(), |r| format!("{:.1} %", 100.0 * r)),
             self.single_support_seconds
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_touchdown_exactly_20_ms_off_on_the_simulation_clock_is_on_time_and_21_ms_is_not() {
+        // the simulation's clock at 1 ms steps, as Sim::step keeps it
+        let clock: Vec<f64> = (0..10_000).map(|n| n as f64 * 0.001).collect();
+        let (mut exact, mut off_by_rounding) = (0, 0);
+        for planned in (0..9_000).step_by(7) {
+            for (steps, expected) in [(20, true), (-20, true), (19, true), (21, false), (-21, false)] {
+                let delay = clock[(planned as i64 + 30 + steps) as usize] - clock[planned + 30];
+                assert_eq!(on_time(delay), expected, "{steps} steps after {planned}: {delay}");
+                if steps == 20 {
+                    if delay.abs() <= TOUCHDOWN_ON_TIME {
+                        exact += 1;
+                    } else {
+                        off_by_rounding += 1;
+                    }
+                }
+            }
+        }
+        // the case the slack is for does occur on this clock
+        assert!(off_by_rounding > 0 && exact > 0, "{exact} {off_by_rounding}");
     }
 }
