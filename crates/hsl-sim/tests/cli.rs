@@ -534,3 +534,58 @@ fn fell_is_judged_relative_to_the_start() {
     );
     assert!(stdout.contains("fell               yes"), "{stdout}");
 }
+
+/// `benches/mujoco_compare.py`'s replayed scenes, short (the bench itself is a script the README names): MuJoCo
+/// replays the goals of hsl's squat from its recording, so its chest must go down the squat's 60 mm (at 2 s the
+/// squat is at its bottom), and of a ZMP walk without falling; both print a ratio.
+#[test]
+fn the_mujoco_bench_replays_the_squat_and_the_walk_in_mujoco() {
+    let bench = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benches/mujoco_compare.py"
+    );
+    let chest = |out: &str| -> (f64, f64) {
+        let line = out
+            .lines()
+            .find(|l| l.starts_with("MuJoCo"))
+            .unwrap_or_else(|| panic!("no MuJoCo line in\n{out}"));
+        let s = line.split("chest z ").nth(1).expect("chest z");
+        let mut it = s.split(" -> ");
+        let z0: f64 = it.next().unwrap().trim().parse().unwrap();
+        let z1: f64 = it
+            .next()
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        (z0, z1)
+    };
+    let run = |args: &[&str]| -> String {
+        let out = Command::new("python3")
+            .arg(bench)
+            .args(args)
+            .args(["--hsl-bin", BIN])
+            .output()
+            .expect("python3 with mujoco and mcap (scripts/test.sh puts .venv on PATH)");
+        let (stdout, stderr) = text(&out);
+        assert!(out.status.success(), "{args:?}: {stdout}\n{stderr}");
+        assert!(stdout.contains("ratio hsl/MuJoCo: "), "{stdout}");
+        stdout
+    };
+    let squat = run(&["--scene", "squat", "--seconds", "2"]);
+    let (z0, z1) = chest(&squat);
+    assert!(
+        ((z0 - z1) - 0.06).abs() < 0.01,
+        "MuJoCo's chest went down {:.4} m of the squat's 0.06 m\n{squat}",
+        z0 - z1
+    );
+    let walk = run(&["--scene", "walk", "--seconds", "2"]);
+    let (z0, z1) = chest(&walk);
+    assert!(
+        !walk.contains("fell at") && (z0 - z1).abs() < 0.06,
+        "MuJoCo's replay of the walk: chest {z0} -> {z1} m\n{walk}"
+    );
+    assert!(walk.contains("(fell: no)"), "{walk}");
+}
