@@ -130,6 +130,9 @@ pub struct BodyModel {
     arm_joints: [[usize; 3]; 2],
     head_joints: [usize; 2],
     limits: [(f64, f64); NUM_JOINTS],
+    /// Per side, the moment of inertia about that leg's hip yaw axis of everything but that leg [kg m^2]
+    /// ([`BodyModel::hip_yaw_inertia`]).
+    hip_yaw_inertia: [f64; 2],
 }
 
 fn chain_of(side: Side) -> ChainId {
@@ -211,6 +214,8 @@ impl BodyModel {
         let zero = kin.forward_all_vec(&[0.0; NUM_JOINTS])?;
         // masses on the FK frames
         let mut masses = Vec::new();
+        // each mass point's inertia tensor about its centre of mass, in its link frame [kg m^2]
+        let mut inertias: Vec<Matrix3<f64>> = Vec::new();
         for link in &robot.links {
             let m = link.inertial.mass.value;
             if m <= 0.0 {
@@ -237,6 +242,19 @@ impl BodyModel {
                 mass: m,
                 com: Vector3::new(x, y, z),
             });
+            let i = &link.inertial.inertia;
+            let tensor = Matrix3::new(
+                i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+            );
+            if tensor.iter().any(|v| !v.is_finite()) {
+                return Err(robot_err(
+                    urdf_name,
+                    format!("link {}: an inertia entry is not finite", link.name),
+                ));
+            }
+            let [r, p, yw] = *link.inertial.origin.rpy;
+            let rot = Rotation3::from_euler_angles(r, p, yw);
+            inertias.push(rot.matrix() * tensor * rot.matrix().transpose());
         }
         let total_mass: f64 = masses.iter().map(|p| p.mass).sum();
         if total_mass <= 0.0 {
@@ -341,7 +359,27 @@ impl BodyModel {
                 format!("a leg carries {n} mass points, more than the {MAX_LEG_MASSES} supported"),
             ));
         }
+        // the yaw inertia a stance hip yaw servo turns: every mass point but its own leg's, about the hip yaw axis
+        // through the hip centre, in the zero pose
+        let hip_yaw_inertia = [0, 1].map(|s: usize| {
+            let a = axes[leg_joints[s][0]];
+            masses
+                .iter()
+                .zip(&inertias)
+                .enumerate()
+                .filter(|(i, _)| !leg_masses[s].iter().any(|&(k, _)| k == *i))
+                .map(|(_, (p, tensor))| {
+                    let f = &zero[p.frame];
+                    let r = f * Point3::from(p.com) - Point3::from(hip[s]);
+                    let along = r.dot(&a);
+                    let d2 = (r.norm_squared() - along * along).max(0.0);
+                    let n = f.rotation.inverse() * a;
+                    p.mass * d2 + n.dot(&(tensor * n))
+                })
+                .sum::<f64>()
+        });
         Ok(BodyModel {
+            hip_yaw_inertia,
             leg_joints,
             leg_masses,
             arm_joints: [arm(Side::Right)?, arm(Side::Left)?],
@@ -510,6 +548,13 @@ impl BodyModel {
             }
         }
         Ok(out)
+    }
+
+    /// The moment of inertia [kg m^2] that the hip yaw servo of a standing leg `side` turns when it yaws the body
+    /// on that foot: every link but that leg's, about its hip yaw axis (through the hip centre), in the zero
+    /// pose (the walk's poses move it by a few percent), from the URDF's masses, centres of mass and inertias.
+    pub fn hip_yaw_inertia(&self, side: Side) -> f64 {
+        self.hip_yaw_inertia[side as usize]
     }
 
     /// The name of joint `index` (ID - 1).

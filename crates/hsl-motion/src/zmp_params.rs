@@ -105,6 +105,14 @@ pub struct ZmpCompliance {
     pub ankle_pitch: f64,
     /// Ankle roll servo stiffness [N m/rad].
     pub ankle_roll: f64,
+    /// Share of the stance hip yaw's inertial load added, apart from `gain` (0 in a file without it: off) [1]:
+    /// yawing the body on its stance foot, the stance hip yaw servo carries `I α`, `I` the yaw inertia of
+    /// everything but that leg about its hip yaw axis ([`crate::BodyModel::hip_yaw_inertia`]) and `α` the
+    /// planned yaw acceleration of the chest; a servo of stiffness `hip_yaw` yields `I α / hip_yaw` to it, in
+    /// the direction of the motion as it slows, so that the swing foot lands turned further than planned.
+    /// The goal gets `yaw · I α / hip_yaw` against it.
+    #[serde(default)]
+    pub yaw: f64,
 }
 
 impl ZmpCompliance {
@@ -152,6 +160,7 @@ impl Default for ZmpCompliance {
             knee: k,
             ankle_pitch: k,
             ankle_roll: k,
+            yaw: 0.0,
         }
     }
 }
@@ -259,7 +268,7 @@ impl ZmpParams {
 
     /// The parameter names as `zmp.toml` writes them (tables dotted: `preview.horizon`, `balance.knee`), with
     /// their SI units.
-    pub const NAMES: [(&'static str, &'static str); 38] = [
+    pub const NAMES: [(&'static str, &'static str); 39] = [
         ("step_period", "s"),
         ("dsp_ratio", ""),
         ("com_height", "m"),
@@ -298,6 +307,7 @@ impl ZmpParams {
         ("compliance.knee", "N m/rad"),
         ("compliance.ankle_pitch", "N m/rad"),
         ("compliance.ankle_roll", "N m/rad"),
+        ("compliance.yaw", ""),
     ];
 
     fn field_mut(&mut self, name: &str) -> Result<&mut f64, MotionError> {
@@ -340,6 +350,7 @@ impl ZmpParams {
             "compliance.knee" => &mut self.compliance.knee,
             "compliance.ankle_pitch" => &mut self.compliance.ankle_pitch,
             "compliance.ankle_roll" => &mut self.compliance.ankle_roll,
+            "compliance.yaw" => &mut self.compliance.yaw,
             _ => {
                 return Err(MotionError::UnknownParam {
                     engine: "zmp",
@@ -377,7 +388,7 @@ impl ZmpParams {
         let nonneg = |v: f64| v.is_finite() && v >= 0.0;
         let finite = |v: f64| v.is_finite();
         let cp = &self.compliance;
-        let checks: [(&str, f64, &'static str, bool, &str); 38] = [
+        let checks: [(&str, f64, &'static str, bool, &str); 39] = [
             (
                 "step_period",
                 self.step_period,
@@ -646,6 +657,13 @@ impl ZmpParams {
                 "N m/rad",
                 positive(cp.ankle_roll),
                 "must be > 0",
+            ),
+            (
+                "compliance.yaw",
+                cp.yaw,
+                "",
+                (0.0..=2.0).contains(&cp.yaw),
+                "must be in [0, 2]",
             ),
         ];
         for (key, value, unit, ok, what) in checks {

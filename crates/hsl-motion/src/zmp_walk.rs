@@ -26,6 +26,9 @@
 //! carry the planned quasi-static load ([`BodyModel::leg_load_torques`]: the planned ground force `M (g + a)`
 //! at the planned ZMP, shared between the feet in double support, and the legs' weight), `K` the servo's
 //! stiffness at its gains (`[compliance]` of `zmp.toml`), so that the joints sag to where the plan has them.
+//! With `compliance.yaw` the stance hip yaw also gets the body's yaw inertia times the chest's planned yaw
+//! acceleration ([`BodyModel::hip_yaw_inertia`]): without it that servo yields as a turning step slows, and the
+//! walk turned 9 % more than planned.
 //!
 //! Swing foot: it lifts and lands vertically (by default `foot_height sin²(π τ)`; `swing_peak` moves the
 //! peak, `swing_lift_off` makes it leave the floor at speed), and moves over the ground on a minimum-jerk
@@ -655,6 +658,22 @@ impl ZmpWalk {
         (p, self.params.foot_height * self.lift_profile(tau))
     }
 
+    /// The chest's planned yaw acceleration at single-support tick `t` of a swing from `from` to `to` [rad/s²]:
+    /// the chest's yaw is the mean of the feet's, the stance foot's fixed, so it is half the swing foot's,
+    /// whose yaw follows [`ZmpWalk::swing`]'s minimum-jerk profile.
+    fn chest_yaw_acceleration(&self, from: &Planar, to: &Planar, t: u32) -> f64 {
+        let a = self.params.swing_flat;
+        let t_ss = f64::from(self.ss) * self.settings.control_period;
+        let tau = f64::from(t) / f64::from(self.ss);
+        let h = (tau - a) / (1.0 - 2.0 * a);
+        if !(0.0..=1.0).contains(&h) || t_ss <= 0.0 {
+            return 0.0;
+        }
+        let s2 = 60.0 * h - 180.0 * h * h + 120.0 * h * h * h;
+        let rate = 1.0 / ((1.0 - 2.0 * a) * t_ss);
+        0.5 * wrap(to.yaw - from.yaw) * s2 * rate * rate
+    }
+
     /// The swing foot's lift as a fraction of `foot_height` at the fraction `tau` of the single support: a rise
     /// to 1 at `swing_peak` (from at rest, `sin²`, or leaving at speed, [`ZmpParams::swing_lift_off`]), then a
     /// `sin²` descent landing at rest. The defaults (0.5, 0) are `sin²(π τ)`.
@@ -886,6 +905,20 @@ impl ZmpWalk {
                 c.compliance_in,
                 &mut offsets,
             )?;
+        }
+        if self.params.compliance.yaw > 0.0
+            && let (Mode::Stepping(t), Support::Left | Support::Right) = (c.mode, support)
+        {
+            // the stance hip yaw carries the body's yaw inertia as the swing turns the chest
+            let side = c.support.side;
+            let alpha = self.chest_yaw_acceleration(&c.swing_from.pose, &c.next.pose, t);
+            let inertia = self.body.hip_yaw_inertia(side);
+            let j = self.body.leg_joints(side)[0];
+            // the servo's torque on its child (the leg) about +q; the body above gets the opposite
+            let axis_up = self.body.joint_axis(j).z;
+            let tau = -axis_up * inertia * alpha;
+            offsets[j] +=
+                c.compliance_in * self.params.compliance.yaw * tau / self.params.compliance.hip_yaw;
         }
         if let Some((fb, rl)) = rates {
             // the swing leg keeps only `swing_pitch` of the knee and ankle pitch terms
@@ -1309,6 +1342,95 @@ mod tests {
             // the leak bounds the integral of a constant rate (a residual zero-rate offset) at rate x time
             assert!((pitch - rate * 0.5).abs() < 1e-3 * rate.abs(), "{pitch}");
             assert_eq!(full > 100, forward, "{full}");
+        }
+    }
+
+    /// `compliance.yaw`: in single support the stance hip yaw goal gets `yaw · I α / K` against the chest's planned
+    /// yaw acceleration `α`, which the planned chest yaw itself shows (its second difference over the ticks),
+    /// and nothing else changes; walking straight nothing at all.
+    #[test]
+    fn the_stance_hip_yaw_carries_the_chest_yaw_acceleration_of_turning_steps() {
+        let walk = |y: f64| {
+            let mut p = ZmpParams::builtin();
+            p.compliance.yaw = y;
+            walk_with(p)
+        };
+        let (on, off) = (walk(1.0), walk(0.0));
+        let inertia = on.body().hip_yaw_inertia(Side::Right);
+        assert!((inertia - on.body().hip_yaw_inertia(Side::Left)).abs() < 0.01 * inertia);
+        // a 6.6 kg robot: its chest, head and arms, and the other leg 0.13 m from the axis
+        assert!((0.03..0.15).contains(&inertia), "{inertia}");
+        let k = on.params().compliance.hip_yaw;
+        for (command, turning) in [
+            (WalkCommand::walk(0.0, 0.0, 0.5), true),
+            (WalkCommand::walk(0.3, 0.0, 0.0), false),
+        ] {
+            let input = TickInput {
+                dt: 0.008,
+                command,
+                sensors: SensorReading::default(),
+            };
+            let (mut sa, mut sb) = (on.new_state(), off.new_state());
+            let (mut a, mut b) = (MotionOutput::default(), MotionOutput::default());
+            let yaw_of = |o: &MotionOutput| {
+                let r = o.odom_from_chest.rotation.matrix();
+                r[(1, 0)].atan2(r[(0, 0)])
+            };
+            let mut yaws = Vec::new();
+            let mut expected = Vec::new();
+            let mut largest: f64 = 0.0;
+            for tick in 0..400 {
+                on.tick(&mut sa, &input, &mut a).unwrap();
+                off.tick(&mut sb, &input, &mut b).unwrap();
+                assert_eq!(yaw_of(&a), yaw_of(&b), "the plan is the same");
+                yaws.push(yaw_of(&a));
+                let stance = stance_side(a.support);
+                let mut hip_yaw = None;
+                for side in [Side::Right, Side::Left] {
+                    for (n, &j) in on.body().leg_joints(side).iter().enumerate() {
+                        let d = a.joint_offsets[j] - b.joint_offsets[j];
+                        if n == 0 && stance == Some(side) {
+                            hip_yaw = Some((d, on.body().joint_axis(j).z));
+                        } else {
+                            assert!(d.abs() < 1e-15, "tick {tick} {side:?} joint {n}: {d}");
+                        }
+                    }
+                }
+                // the offset read back as the chest's yaw acceleration it answers
+                expected.push(hip_yaw.map(|(d, up)| -d * k / (inertia * up)));
+                if let Some((d, _)) = hip_yaw {
+                    largest = largest.max(d.abs());
+                    if !turning {
+                        assert!(d.abs() < 1e-15, "tick {tick}: {d}");
+                    }
+                }
+            }
+            if !turning {
+                continue;
+            }
+            // 0.5 rad/s in place: the chest turns 0.2 rad in each 0.24 s swing; the offset reaches about
+            // I (5.77 x 0.1 / 0.19^2) / K = 0.023 rad
+            assert!(largest > 0.01, "{largest}");
+            // against the second difference of the planned chest yaw (centred: the offset's tick is the middle one)
+            let mut compared = 0;
+            for t in 1..yaws.len() - 1 {
+                // inside a swing's yaw motion (the minimum-jerk profile's ends fall between ticks)
+                let inside = |x: Option<f64>| x.is_some_and(|v| v != 0.0);
+                if let (Some(e), true, true) = (
+                    expected[t],
+                    inside(expected[t - 1]),
+                    inside(expected[t + 1]),
+                ) {
+                    let fd = (wrap(yaws[t + 1] - yaws[t]) - wrap(yaws[t] - yaws[t - 1]))
+                        / (0.008 * 0.008);
+                    assert!(
+                        (fd - e).abs() < 0.05 * e.abs().max(2.0),
+                        "tick {t}: {fd} against {e}"
+                    );
+                    compared += 1;
+                }
+            }
+            assert!(compared > 100, "{compared}");
         }
     }
 
