@@ -1408,8 +1408,8 @@ mod tests {
             if !turning {
                 continue;
             }
-            // 0.5 rad/s in place: the chest turns 0.2 rad in each 0.24 s swing; the offset reaches about
-            // I (5.77 x 0.1 / 0.19^2) / K = 0.023 rad
+            // 0.5 rad/s in place: the chest turns 0.2 rad over the middle 0.26 s of each single support, at up to
+            // 0.2 x 5.77 / 0.256^2 = 18 rad/s^2; the offset peaks near I x 18 / K = 0.026 rad
             assert!(largest > 0.01, "{largest}");
             // against the second difference of the planned chest yaw (centred: the offset's tick is the middle one)
             let mut compared = 0;
