@@ -596,31 +596,36 @@ fn zmp_walk_meets_the_cop_and_touchdown_targets_on_seed_1() {
     );
 }
 
+/// The ZMP walk with `params` on seed 0 (default options), `seconds` of `command`.
+fn zmp_walk_seed_0(params: ZmpParams, command: WalkCommand, seconds: f64) -> WalkSummary {
+    use hsl_motion::{BodyModel, WalkSettings, Walker, ZmpWalk};
+    let walker = Walker::Zmp(Box::new(
+        ZmpWalk::new(
+            std::sync::Arc::new(BodyModel::builtin().unwrap()),
+            params,
+            WalkSettings::builtin(),
+        )
+        .unwrap(),
+    ));
+    let mut sim = Sim::builtin(0).unwrap();
+    let schedule = CommandSchedule::constant(command);
+    let mut w =
+        WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
+    w.run_for(&mut sim, seconds).unwrap();
+    w.summary(&sim)
+}
+
 /// `balance.hip_pitch` (zmp.toml): without it the chest leans 0.03-0.05 rad less than planned and rocks back
 /// at each touchdown, and on the 0.2 m/s circle the new stance foot still rests on its heel edge (its COP behind
 /// the sole) as its single support begins. The stance hip pitch against the gyro's leaky pitch integral keeps
-/// the COP in the sole (seed 0, 10 s of the circle's command; measured 97.4 % on, 95.0 % off; seeds 1 and 2:
-/// 96.0 and 97.4 % on, 94.0 and 94.6 % off).
+/// the COP in the sole (seed 0, 10 s of the circle's command; measured 97.3 % on, 95.2 % off; before
+/// `compliance.yaw` 97.4 and 95.0 %, and on seeds 1 and 2 96.0 and 97.4 % on, 94.0 and 94.6 % off).
 #[test]
 fn zmp_stance_hip_pitch_against_the_sensed_chest_pitch_keeps_the_cop_in_the_sole_on_the_circle() {
-    use hsl_motion::{BodyModel, WalkSettings, Walker, ZmpWalk};
     let run = |hip_pitch: f64| {
         let mut params = ZmpParams::builtin();
         params.balance.hip_pitch = hip_pitch;
-        let walker = Walker::Zmp(Box::new(
-            ZmpWalk::new(
-                std::sync::Arc::new(BodyModel::builtin().unwrap()),
-                params,
-                WalkSettings::builtin(),
-            )
-            .unwrap(),
-        ));
-        let mut sim = Sim::builtin(0).unwrap();
-        let schedule = CommandSchedule::constant(WalkCommand::walk(0.2, 0.0, 0.2));
-        let mut w =
-            WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
-        w.run_for(&mut sim, 10.0).unwrap();
-        w.summary(&sim)
+        zmp_walk_seed_0(params, WalkCommand::walk(0.2, 0.0, 0.2), 10.0)
     };
     let builtin = ZmpParams::builtin().balance.hip_pitch;
     assert!(builtin > 0.0, "{builtin}");
@@ -643,24 +648,10 @@ fn zmp_stance_hip_pitch_against_the_sensed_chest_pitch_keeps_the_cop_in_the_sole
 /// 0.5 rad/s in place; measured 3.0 deg of heading error on, 11.4 off; over 13.6 s 7.7 and 31.1 deg).
 #[test]
 fn zmp_stance_hip_yaw_against_the_body_yaw_inertia_turns_as_planned() {
-    use hsl_motion::{BodyModel, WalkSettings, Walker, ZmpWalk};
     let run = |yaw: f64| {
         let mut params = ZmpParams::builtin();
         params.compliance.yaw = yaw;
-        let walker = Walker::Zmp(Box::new(
-            ZmpWalk::new(
-                std::sync::Arc::new(BodyModel::builtin().unwrap()),
-                params,
-                WalkSettings::builtin(),
-            )
-            .unwrap(),
-        ));
-        let mut sim = Sim::builtin(0).unwrap();
-        let schedule = CommandSchedule::constant(WalkCommand::walk(0.0, 0.0, 0.5));
-        let mut w =
-            WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
-        w.run_for(&mut sim, 6.0).unwrap();
-        w.summary(&sim)
+        zmp_walk_seed_0(params, WalkCommand::walk(0.0, 0.0, 0.5), 6.0)
     };
     let builtin = ZmpParams::builtin().compliance.yaw;
     assert!(builtin > 0.0, "{builtin}");
