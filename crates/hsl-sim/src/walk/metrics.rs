@@ -567,9 +567,19 @@ mod tests {
         let clock: Vec<f64> = (0..10_000).map(|n| n as f64 * 0.001).collect();
         let (mut exact, mut off_by_rounding) = (0, 0);
         for planned in (0..9_000).step_by(7) {
-            for (steps, expected) in [(20, true), (-20, true), (19, true), (21, false), (-21, false)] {
+            for (steps, expected) in [
+                (20, true),
+                (-20, true),
+                (19, true),
+                (21, false),
+                (-21, false),
+            ] {
                 let delay = clock[(planned as i64 + 30 + steps) as usize] - clock[planned + 30];
-                assert_eq!(on_time(delay), expected, "{steps} steps after {planned}: {delay}");
+                assert_eq!(
+                    on_time(delay),
+                    expected,
+                    "{steps} steps after {planned}: {delay}"
+                );
                 if steps == 20 {
                     if delay.abs() <= TOUCHDOWN_ON_TIME {
                         exact += 1;
@@ -580,6 +590,9 @@ mod tests {
             }
         }
         // the case the slack is for does occur on this clock
-        assert!(off_by_rounding > 0 && exact > 0, "{exact} {off_by_rounding}");
+        assert!(
+            off_by_rounding > 0 && exact > 0,
+            "{exact} {off_by_rounding}"
+        );
     }
 }
