@@ -90,14 +90,13 @@ def recorded_goals(cmd, dt, names):
     return goals
 
 
-def run_mujoco(steps, dt, scene, goals=None):
-    """MuJoCo over `steps` steps with the actuator goals `goals` (one row per step; None: hold q = 0), by
-    `mujoco.rollout` (its C loop over a control sequence, MuJoCo's fastest way to run one)."""
+def run_mujoco(m, steps, dt, scene, goals=None):
+    """MuJoCo's model `m` over `steps` steps with the actuator goals `goals` (one row per step; None: hold
+    q = 0), by `mujoco.rollout` (its C loop over a control sequence, MuJoCo's fastest way to run one)."""
     import mujoco
     import numpy as np
     from mujoco import rollout
 
-    m = mujoco_model.build_model(dt)
     names = [m.actuator(i).name for i in range(m.nu)]
     p_leg = LEG_P_GAIN[scene]
     if p_leg is not None:
@@ -157,13 +156,13 @@ def main():
     if not os.path.exists(a.hsl_bin):
         sys.exit(f"{a.hsl_bin} not found: cargo build --release -p hsl-sim --bin hsl-sim")
     cmd = hsl_command(a.hsl_bin, a.scene, a.seconds, a.dt, a.walk_args)
+    m = mujoco_model.build_model(a.dt)
     goals = None
     if a.scene != "stand":
-        m = mujoco_model.build_model(a.dt)
         goals = recorded_goals(cmd, a.dt, [m.actuator(i).name for i in range(m.nu)])
     h = run_hsl(cmd)
     # the same number of steps (the walk's include its settle)
-    mj = run_mujoco(h["steps"], a.dt, a.scene, goals)
+    mj = run_mujoco(m, h["steps"], a.dt, a.scene, goals)
     hsl_sps = h["steps"] / h["wall"]
     mj_sps = mj["steps"] / mj["wall"]
     # CPU time is robust against other load on the machine; the hsl figure includes loading the

@@ -647,8 +647,7 @@ impl ZmpWalk {
     /// The swing foot's pose and lift at single-support tick `t` [m, rad].
     fn swing(&self, from: &Planar, to: &Planar, t: u32) -> (Planar, f64) {
         let tau = f64::from(t) / f64::from(self.ss);
-        let a = self.params.swing_flat;
-        let h = ((tau - a) / (1.0 - 2.0 * a)).clamp(0.0, 1.0);
+        let h = self.ground_progress(t).clamp(0.0, 1.0);
         let s = h * h * h * (10.0 - 15.0 * h + 6.0 * h * h);
         let p = Planar::new(
             lerp(from.x, to.x, s),
@@ -662,16 +661,22 @@ impl ZmpWalk {
     /// the chest's yaw is the mean of the feet's, the stance foot's fixed, so it is half the swing foot's,
     /// whose yaw follows [`ZmpWalk::swing`]'s minimum-jerk profile.
     fn chest_yaw_acceleration(&self, from: &Planar, to: &Planar, t: u32) -> f64 {
-        let a = self.params.swing_flat;
         let t_ss = f64::from(self.ss) * self.settings.control_period;
-        let tau = f64::from(t) / f64::from(self.ss);
-        let h = (tau - a) / (1.0 - 2.0 * a);
+        let h = self.ground_progress(t);
         if !(0.0..=1.0).contains(&h) || t_ss <= 0.0 {
             return 0.0;
         }
         let s2 = 60.0 * h - 180.0 * h * h + 120.0 * h * h * h;
-        let rate = 1.0 / ((1.0 - 2.0 * a) * t_ss);
+        let rate = 1.0 / ((1.0 - 2.0 * self.params.swing_flat) * t_ss);
         0.5 * wrap(to.yaw - from.yaw) * s2 * rate * rate
+    }
+
+    /// The progress of the swing foot's motion over the ground at single-support tick `t`: 0 to 1 over the
+    /// middle `1 − 2 swing_flat` of the single support, outside it below 0 or above 1 (unclamped).
+    fn ground_progress(&self, t: u32) -> f64 {
+        let tau = f64::from(t) / f64::from(self.ss);
+        let a = self.params.swing_flat;
+        (tau - a) / (1.0 - 2.0 * a)
     }
 
     /// The swing foot's lift as a fraction of `foot_height` at the fraction `tau` of the single support: a rise

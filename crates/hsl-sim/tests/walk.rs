@@ -380,25 +380,35 @@ fn a_seed_gives_one_recording_byte_for_byte() {
     assert!(a != c, "another seed, the same bytes");
 }
 
-/// The built-in robot (seed 1) and a driver of `walker`, commanded 0.3 m/s forward (default options).
-fn driver_at_0_3(walker: hsl_motion::Walker) -> (Sim, WalkDriver) {
-    let mut sim = Sim::builtin(1).unwrap();
-    let schedule = CommandSchedule::constant(WalkCommand::walk(0.3, 0.0, 0.0));
+/// The built-in robot on `seed` and a driver of `walker` under `command` (default options).
+fn driver(seed: u64, walker: hsl_motion::Walker, command: WalkCommand) -> (Sim, WalkDriver) {
+    let mut sim = Sim::builtin(seed).unwrap();
+    let schedule = CommandSchedule::constant(command);
     let w = WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
     (sim, w)
 }
 
-/// The built-in robot (seed 1) and a driver of the ZMP walk with `params`, commanded 0.3 m/s forward.
-fn zmp_walk_at_0_3(params: ZmpParams) -> (Sim, WalkDriver) {
+/// The built-in robot (seed 1) and a driver of `walker`, commanded 0.3 m/s forward (default options).
+fn driver_at_0_3(walker: hsl_motion::Walker) -> (Sim, WalkDriver) {
+    driver(1, walker, WalkCommand::walk(0.3, 0.0, 0.0))
+}
+
+/// The ZMP walk with `params` on the built-in body and settings.
+fn zmp_walker(params: ZmpParams) -> hsl_motion::Walker {
     use hsl_motion::{BodyModel, WalkSettings, Walker, ZmpWalk};
-    driver_at_0_3(Walker::Zmp(Box::new(
+    Walker::Zmp(Box::new(
         ZmpWalk::new(
             std::sync::Arc::new(BodyModel::builtin().unwrap()),
             params,
             WalkSettings::builtin(),
         )
         .unwrap(),
-    )))
+    ))
+}
+
+/// The built-in robot (seed 1) and a driver of the ZMP walk with `params`, commanded 0.3 m/s forward.
+fn zmp_walk_at_0_3(params: ZmpParams) -> (Sim, WalkDriver) {
+    driver_at_0_3(zmp_walker(params))
 }
 
 /// Mean |encoder - planned angle| of the stance leg's hip roll, knee and ankle roll over the single supports
@@ -598,19 +608,7 @@ fn zmp_walk_meets_the_cop_and_touchdown_targets_on_seed_1() {
 
 /// The ZMP walk with `params` on seed 0 (default options), `seconds` of `command`.
 fn zmp_walk_seed_0(params: ZmpParams, command: WalkCommand, seconds: f64) -> WalkSummary {
-    use hsl_motion::{BodyModel, WalkSettings, Walker, ZmpWalk};
-    let walker = Walker::Zmp(Box::new(
-        ZmpWalk::new(
-            std::sync::Arc::new(BodyModel::builtin().unwrap()),
-            params,
-            WalkSettings::builtin(),
-        )
-        .unwrap(),
-    ));
-    let mut sim = Sim::builtin(0).unwrap();
-    let schedule = CommandSchedule::constant(command);
-    let mut w =
-        WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
+    let (mut sim, mut w) = driver(0, zmp_walker(params), command);
     w.run_for(&mut sim, seconds).unwrap();
     w.summary(&sim)
 }
