@@ -28,7 +28,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut f = std::io::BufWriter::new(std::io::stdout().lock());
     writeln!(
         f,
-        "t,support,zmp_x,zmp_y,com_x,com_y,com_z,cop_x,cop_y,simcom_x,simcom_y,simcom_z,roll,pitch,yaw,fr,fl,rx,ry,rz,lx,ly,lz,prz,plz"
+        "t,support,zmp_x,zmp_y,com_x,com_y,com_z,cop_x,cop_y,simcom_x,simcom_y,simcom_z,roll,pitch,yaw,fr,fl,rx,ry,rz,lx,ly,lz,prz,plz,rpitch,lpitch"
     )?;
     for k in 0..walk.total_steps(&sim, arg(4, 12.0)) {
         walk.step(&mut sim)?;
@@ -38,6 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let out = walk.output();
         let mut cop = (0.0, 0.0, 0.0);
         let mut feet = [(0.0, 0.0, 0.0, 0.0); 2];
+        let mut pitch = [0.0; 2];
         for (i, (side, name)) in [(Side::Right, "r_sole"), (Side::Left, "l_sole")]
             .into_iter()
             .enumerate()
@@ -46,6 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let c = sim.foot_contact(side).ok_or("no foot contact")?;
             let n = c.normal_force();
             feet[i] = (p.translation.x, p.translation.y, p.translation.z, n);
+            pitch[i] = -(p.rotation * Vector::X).z.asin();
             if let Some(xy) = c.cop {
                 let w = p.rotation * Vector::new(xy[0], xy[1], 0.0) + p.translation;
                 cop = (cop.0 + n * w.x, cop.1 + n * w.y, cop.2 + n);
@@ -57,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let [(rx, ry, rz, fr), (lx, ly, lz, fl)] = feet;
         writeln!(
             f,
-            "{:.3},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{fr:.2},{fl:.2},{rx:.5},{ry:.5},{rz:.5},{lx:.5},{ly:.5},{lz:.5},{:.5},{:.5}",
+            "{:.3},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{fr:.2},{fl:.2},{rx:.5},{ry:.5},{rz:.5},{lx:.5},{ly:.5},{lz:.5},{:.5},{:.5},{:.4},{:.4}",
             sim.time(),
             out.support.name(),
             out.zmp.x,
@@ -75,6 +77,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             fwd.y.atan2(fwd.x),
             out.odom_from_sole[0].translation.z,
             out.odom_from_sole[1].translation.z,
+            pitch[0],
+            pitch[1],
         )?;
     }
     f.flush()?;

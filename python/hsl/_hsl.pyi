@@ -980,6 +980,7 @@ class WalkParams:
     swing_flat: float  # [1]
     swing_peak: float  # when the swing foot's lift peaks, fraction of the single support [1]
     swing_lift_off: float  # 0: the foot rises from rest (sin²), 1: at speed (a quarter sine), 2: twice as fast [1]
+    swing_land_lead: float  # share of the single support by which a flat step's descent ends early [1]
     swing_toe_up: float  # toe-up pitch of the swing sole at the top of the lift [rad]
     torso_pitch: float  # [rad]
     zmp_x: float  # [m]

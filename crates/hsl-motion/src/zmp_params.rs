@@ -197,6 +197,14 @@ pub struct ZmpParams {
     /// `sin²`, landing at rest [1].
     #[serde(default)]
     pub swing_lift_off: f64,
+    /// How much earlier the swing foot's descent ends, as a fraction of the single support, on a step whose
+    /// swing foot does not travel fore and aft (sideways, turning, in place): its goal then rests on the floor
+    /// for the rest of the single support, since the simulated sole trails its planned descent by 7–11 mm and
+    /// a flat sole landed 15–24 ms late. The lead shrinks in proportion to the swing foot's fore-aft travel, to
+    /// none at `max_step_forward`: on such a step the ankle pitch servo's lag leaves the sole pitched and its
+    /// heel lands first, on time (0 in a file without it; below `1 − swing_peak`) [1].
+    #[serde(default)]
+    pub swing_land_lead: f64,
     /// Toe-up pitch of the swing sole at the top of the lift of a full step forward, in proportion to the lift
     /// (level at lift-off and at touchdown) and to the step's share of `max_step_forward` (none stepping back
     /// or in place; 0 in a file without it) [rad].
@@ -268,7 +276,7 @@ impl ZmpParams {
 
     /// The parameter names as `zmp.toml` writes them (tables dotted: `preview.horizon`, `balance.knee`), with
     /// their SI units.
-    pub const NAMES: [(&'static str, &'static str); 39] = [
+    pub const NAMES: [(&'static str, &'static str); 40] = [
         ("step_period", "s"),
         ("dsp_ratio", ""),
         ("com_height", "m"),
@@ -277,6 +285,7 @@ impl ZmpParams {
         ("swing_flat", ""),
         ("swing_peak", ""),
         ("swing_lift_off", ""),
+        ("swing_land_lead", ""),
         ("swing_toe_up", "rad"),
         ("torso_pitch", "rad"),
         ("zmp_x", "m"),
@@ -320,6 +329,7 @@ impl ZmpParams {
             "swing_flat" => &mut self.swing_flat,
             "swing_peak" => &mut self.swing_peak,
             "swing_lift_off" => &mut self.swing_lift_off,
+            "swing_land_lead" => &mut self.swing_land_lead,
             "swing_toe_up" => &mut self.swing_toe_up,
             "torso_pitch" => &mut self.torso_pitch,
             "zmp_x" => &mut self.zmp_x,
@@ -388,7 +398,7 @@ impl ZmpParams {
         let nonneg = |v: f64| v.is_finite() && v >= 0.0;
         let finite = |v: f64| v.is_finite();
         let cp = &self.compliance;
-        let checks: [(&str, f64, &'static str, bool, &str); 39] = [
+        let checks: [(&str, f64, &'static str, bool, &str); 40] = [
             (
                 "step_period",
                 self.step_period,
@@ -444,6 +454,13 @@ impl ZmpParams {
                 "",
                 (0.0..=2.0).contains(&self.swing_lift_off),
                 "must be in [0, 2]",
+            ),
+            (
+                "swing_land_lead",
+                self.swing_land_lead,
+                "",
+                self.swing_land_lead >= 0.0 && self.swing_land_lead < 1.0 - self.swing_peak,
+                "must be in [0, 1 - swing_peak)",
             ),
             (
                 "swing_toe_up",

@@ -33,7 +33,9 @@
 //! Swing foot: it lifts and lands vertically (by default `foot_height sin²(π τ)`; `swing_peak` moves the
 //! peak, `swing_lift_off` makes it leave the floor at speed), and moves over the ground on a minimum-jerk
 //! profile in the middle `1 − 2 swing_flat` of the single support, so it lands without sliding; with
-//! `swing_toe_up` its sole pitches toe up in proportion to the lift, against the lag of the ankle pitch servo.
+//! `swing_toe_up` its sole pitches toe up in proportion to the lift, against the lag of the ankle pitch servo;
+//! with `swing_land_lead` a step without fore-aft travel, which lands flat rather than heel first, ends its
+//! descent that share of the single support early (the simulated sole trails the planned descent).
 //!
 //! Balance: the Darwin-style gyro terms on the knees, ankles and hip rolls (`[balance]`, the swing leg keeping
 //! `swing_pitch` of the pitch terms), and against the chest's pitch swings (the pitch rate integrated with the
@@ -654,7 +656,23 @@ impl ZmpWalk {
             lerp(from.y, to.y, s),
             wrap(from.yaw + s * wrap(to.yaw - from.yaw)),
         );
-        (p, self.params.foot_height * self.lift_profile(tau))
+        (
+            p,
+            self.params.foot_height * self.lift_profile(tau, self.land(from, to)),
+        )
+    }
+
+    /// Where the swing foot's descent from `from` to `to` ends, as a fraction of the single support: earlier by
+    /// `swing_land_lead` on a step without fore-aft travel (along `from`'s heading), by less in proportion to
+    /// that travel, at the end from `max_step_forward` of it on.
+    fn land(&self, from: &Planar, to: &Planar) -> f64 {
+        let lead = self.params.swing_land_lead;
+        if lead <= 0.0 || self.params.max_step_forward <= 0.0 {
+            return 1.0;
+        }
+        let (sin, cos) = from.yaw.sin_cos();
+        let travel = ((to.x - from.x) * cos + (to.y - from.y) * sin).abs();
+        1.0 - lead * (1.0 - (travel / self.params.max_step_forward).min(1.0))
     }
 
     /// The chest's planned yaw acceleration at single-support tick `t` of a swing from `from` to `to` [rad/s²]:
@@ -681,8 +699,9 @@ impl ZmpWalk {
 
     /// The swing foot's lift as a fraction of `foot_height` at the fraction `tau` of the single support: a rise
     /// to 1 at `swing_peak` (from at rest, `sin²`, or leaving at speed, [`ZmpParams::swing_lift_off`]), then a
-    /// `sin²` descent landing at rest. The defaults (0.5, 0) are `sin²(π τ)`.
-    fn lift_profile(&self, tau: f64) -> f64 {
+    /// `sin²` descent landing at rest at `land` (≤ 1, [`ZmpWalk::land`]), 0 after it. The defaults (0.5, 0, 1) are
+    /// `sin²(π τ)`.
+    fn lift_profile(&self, tau: f64, land: f64) -> f64 {
         let peak = self.params.swing_peak;
         let quarter = |u: f64| (0.5 * PI * u.clamp(0.0, 1.0)).sin();
         if tau < peak {
@@ -690,7 +709,7 @@ impl ZmpWalk {
             let a = self.params.swing_lift_off;
             (1.0 - a) * r * r + a * r
         } else {
-            let r = quarter((1.0 - tau) / (1.0 - peak));
+            let r = quarter((land - tau) / (land - peak));
             r * r
         }
     }
@@ -1109,7 +1128,7 @@ mod tests {
         for i in 0..=100 {
             let tau = f64::from(i) / 100.0;
             let s = (PI * tau).sin();
-            assert!((w.lift_profile(tau) - s * s).abs() < 1e-12, "{tau}");
+            assert!((w.lift_profile(tau, 1.0) - s * s).abs() < 1e-12, "{tau}");
         }
         for (peak, a) in [(0.5, 2.0), (0.6, 1.0), (0.4, 0.5)] {
             let mut p = ZmpParams::builtin();
@@ -1117,21 +1136,21 @@ mod tests {
             p.swing_lift_off = a;
             let w = walk_with(p);
             let h = 1e-6;
-            assert!(w.lift_profile(0.0).abs() < 1e-15);
-            assert!((w.lift_profile(peak) - 1.0).abs() < 1e-12);
+            assert!(w.lift_profile(0.0, 1.0).abs() < 1e-15);
+            assert!((w.lift_profile(peak, 1.0) - 1.0).abs() < 1e-12);
             // the rise's mean speed is 1 / peak (per unit of tau)
-            let slope0 = w.lift_profile(h) / h;
+            let slope0 = w.lift_profile(h, 1.0) / h;
             let expect = a * 0.5 * PI / peak;
             assert!(
                 (slope0 - expect).abs() < 1e-3 * expect.max(1.0),
                 "{peak} {a}: {slope0}"
             );
-            let slope1 = (w.lift_profile(1.0) - w.lift_profile(1.0 - h)) / h;
+            let slope1 = (w.lift_profile(1.0, 1.0) - w.lift_profile(1.0 - h, 1.0)) / h;
             assert!(slope1.abs() < 1e-4, "lands at {slope1}");
             let mut prev = 0.0;
             for i in 1..=1000 {
                 let tau = f64::from(i) / 1000.0;
-                let f = w.lift_profile(tau);
+                let f = w.lift_profile(tau, 1.0);
                 assert!(f <= 1.0 + 1e-12, "{peak} {a}: {f} at {tau}");
                 if tau <= peak {
                     assert!(f >= prev - 1e-12, "{peak} {a}: falls at {tau}");
@@ -1141,6 +1160,60 @@ mod tests {
                 prev = f;
             }
         }
+    }
+
+    /// `swing_land_lead`: a step without fore-aft travel ends its descent that share of the single support
+    /// early, lands at rest there and stays on the floor; the lead shrinks with the fore-aft travel, to none
+    /// at `max_step_forward`; the rise is untouched.
+    #[test]
+    fn the_swing_lands_early_on_steps_without_fore_aft_travel_only() {
+        let p = ZmpParams::builtin();
+        let lead = p.swing_land_lead;
+        assert!(lead > 0.0);
+        let w = walk_with(p.clone());
+        let from = Planar::new(0.0, -0.065, 0.3);
+        let (s, c) = from.yaw.sin_cos();
+        let along =
+            |d: f64, side: f64| Planar::new(d * c - side * s, -0.065 + d * s + side * c, 0.3);
+        // sideways and turning: the whole lead
+        for to in [along(0.0, -0.08), Planar::new(0.0, -0.065, 0.7)] {
+            assert!((w.land(&from, &to) - (1.0 - lead)).abs() < 1e-12);
+        }
+        // half of the largest step's travel: half the lead; the largest and beyond: none
+        let half = w.land(&from, &along(0.5 * p.max_step_forward, -0.03));
+        assert!((half - (1.0 - 0.5 * lead)).abs() < 1e-12, "{half}");
+        for d in [p.max_step_forward, -2.0 * p.max_step_forward] {
+            assert_eq!(w.land(&from, &along(d, 0.0)), 1.0);
+        }
+        let land = 1.0 - lead;
+        let h = 1e-6;
+        assert!(w.lift_profile(land, land).abs() < 1e-15);
+        let slope = (w.lift_profile(land, land) - w.lift_profile(land - h, land)) / h;
+        assert!(slope.abs() < 1e-4, "lands at {slope}");
+        for i in 0..=100 {
+            let tau = land + (1.0 - land) * f64::from(i) / 100.0;
+            assert_eq!(w.lift_profile(tau, land), 0.0, "{tau}");
+        }
+        for i in 0..=50 {
+            let tau = p.swing_peak * f64::from(i) / 50.0;
+            assert_eq!(w.lift_profile(tau, land), w.lift_profile(tau, 1.0));
+        }
+        // through the walk's own swing, a control period before the end: an in-place turning step's goal lower
+        // than a full step's, which is the profile without the lead
+        let t = w.ss - 1;
+        let (_, turning) = w.swing(&from, &Planar::new(0.0, -0.065, 0.7), t);
+        let (_, full) = w.swing(&from, &along(p.max_step_forward, 0.0), t);
+        let tau = f64::from(t) / f64::from(w.ss);
+        assert_eq!(full, p.foot_height * w.lift_profile(tau, 1.0));
+        assert!(turning < 0.5 * full, "{turning} {full}");
+        // validated: below 1 - swing_peak
+        let mut q = p.clone();
+        assert!(
+            q.set_by_name("swing_land_lead", 1.0 - q.swing_peak)
+                .is_err()
+                && q == p
+        );
+        assert!(q.set_by_name("swing_land_lead", -0.01).is_err() && q == p);
     }
 
     /// The swing sole pitches toe up by `swing_toe_up` times its share of the lift and the step's share of the

@@ -666,6 +666,46 @@ fn zmp_stance_hip_yaw_against_the_body_yaw_inertia_turns_as_planned() {
     assert!(e_on.abs() < 0.5 * e_off, "{e_on} deg on, {e_off} deg off");
 }
 
+/// `swing_land_lead` (zmp.toml): the simulated swing sole trails its planned descent by 7-11 mm, so a step that
+/// lands flat (sideways, turning in place) touched down 14-18 ms after the plan, some beyond 20 ms; forward and
+/// backward steps land heel first, their soles pitched by the ankle servo's lag, on time. Ending the descent
+/// earlier on steps without fore-aft travel lands them on time (seed 0; measured with / without: turning in place
+/// 6 s, median 12 / 16 ms, 13 / 11 of 13 within 20 ms; sideways to the right 5 s, 8 / 14 ms, 10 / 9 of 10).
+#[test]
+fn zmp_steps_without_fore_aft_travel_land_on_time_with_the_descent_led() {
+    let run = |lead: f64, command: WalkCommand, seconds: f64| {
+        let mut params = ZmpParams::builtin();
+        params.swing_land_lead = lead;
+        zmp_walk_seed_0(params, command, seconds)
+    };
+    let builtin = ZmpParams::builtin().swing_land_lead;
+    assert!(builtin > 0.0, "{builtin}");
+    for (command, seconds) in [
+        (WalkCommand::walk(0.0, 0.0, 0.5), 6.0),
+        (WalkCommand::walk(0.0, -0.1, 0.0), 5.0),
+    ] {
+        let (on, off) = (run(builtin, command, seconds), run(0.0, command, seconds));
+        println!("on\n{on}off\n{off}");
+        assert_eq!(on.fell_at, None, "{on}");
+        let (d_on, d_off) = (
+            on.median_touchdown_delay.unwrap(),
+            off.median_touchdown_delay.unwrap(),
+        );
+        assert!(
+            d_on < d_off - 0.003,
+            "median delay {d_on} s on, {d_off} off"
+        );
+        assert!(
+            on.touchdowns >= 10 && on.touchdowns_within_20ms == on.touchdowns,
+            "{} of {} within 20 ms\n{on}",
+            on.touchdowns_within_20ms,
+            on.touchdowns
+        );
+        let cop = on.cop_in_stance_sole.unwrap();
+        assert!(cop >= 0.95, "COP in the stance sole {cop}\n{on}");
+    }
+}
+
 /// The Darwin walk with `params` (seed 1, default options), 5 s at 0.3 m/s.
 fn darwin_walk_at_0_3(params: hsl_motion::DarwinParams) -> WalkSummary {
     use hsl_motion::{BodyModel, DarwinWalk, WalkSettings, Walker};
