@@ -14,7 +14,9 @@
 //! moving linearly to the next foot over double support (arriving `zmp_lead` before it ends). A walk starts with a weight shift from between the
 //! feet onto the first stance foot (`shift_time`, on a smoothstep, after `start_delay`: the ZMP of a cart can
 //! only move the cart by first moving the other way, and the delay lets the preview do that within the
-//! feet), and a stop ends with the feet side by side and the ZMP shifted back between them.
+//! feet), and a stop ends with the feet side by side and the ZMP shifted back between them. The first step is
+//! planned, until its swing starts, from the command in effect (the filter's ramp), with none of its sideways
+//! opening and half its turn ([`FIRST_STEP_SIDE`], [`FIRST_STEP_TURN`]).
 //!
 //! Lead of the body: with `com_lead` the chest places the centre of mass, across its heading, where the cart
 //! will be that long from now (the preview controller's own prediction along the reference; fore and aft it
@@ -62,6 +64,20 @@ use crate::zmp_params::ZmpParams;
 
 /// Most footsteps the preview horizon may span.
 const MAX_FUTURE: usize = 32;
+/// Share of the command's sideways opening and of its turn that the first step of a walk takes (its forward
+/// step is the command's): opening sideways at once, the first step landed 19–24 ms early and the second 18–25
+/// ms late; with the whole turn the second step landed 20–21 ms late on some seeds.
+const FIRST_STEP_SIDE: f64 = 0.0;
+const FIRST_STEP_TURN: f64 = 0.5;
+
+/// The command the first step of a walk is planned from ([`FIRST_STEP_SIDE`], [`FIRST_STEP_TURN`]).
+fn first_step(cmd: &WalkCommand) -> WalkCommand {
+    let mut c = *cmd;
+    c.vy *= FIRST_STEP_SIDE;
+    c.yaw_rate *= FIRST_STEP_TURN;
+    c
+}
+
 /// Time over which the compliance compensation ramps in after the init blend [s].
 const COMPLIANCE_RAMP: f64 = 0.5;
 /// Fewest and most whole-body centre-of-mass corrections of the chest position per tick: more while the
@@ -793,10 +809,20 @@ impl ZmpWalk {
                 };
                 c.support = sup;
                 c.swing_from = sw;
-                self.commit_next(&mut c, &cmd, false);
+                self.commit_next(&mut c, &first_step(&cmd), false);
                 c.mode = Mode::Starting(0);
             }
-            Mode::Starting(t) if t >= self.delay + self.shift => c.mode = Mode::Stepping(0),
+            Mode::Starting(t) => {
+                // the first swing has not started: its landing follows the command in effect, as the later
+                // steps' do (committed at the start command it was the filter's first tick: an in-place step,
+                // and the second step then made up the whole first stride and landed late)
+                if !c.final_step {
+                    c.next = self.next_footprint(&c.support, &first_step(&cmd));
+                }
+                if t >= self.delay + self.shift {
+                    c.mode = Mode::Stepping(0);
+                }
+            }
             Mode::Stepping(t) if t >= self.ss + self.ds => {
                 // the swing foot has landed and taken the weight: it is the new stance foot
                 c.swing_from = c.support;
@@ -1557,6 +1583,65 @@ mod tests {
             "the led COM is {worst} m from the later one (sideways) or this one"
         );
         assert!(moved > 5e-3, "the lead moved the COM by only {moved} m");
+    }
+
+    /// The first step is planned from the command in effect when its swing starts (the filter has ramped up
+    /// over the start's delay and weight shift), with none of the command's sideways opening and half its turn;
+    /// the second step is the command's whole step. Committed at the start command, the first step was the
+    /// filter's first tick (in place) and the second made up the whole first stride.
+    #[test]
+    fn the_first_step_follows_the_command_in_effect_when_its_swing_starts() {
+        let w = walk_with(ZmpParams::builtin());
+        let command = WalkCommand::walk(0.2, 0.05, 0.3);
+        let input = TickInput {
+            dt: 0.008,
+            command,
+            sensors: SensorReading::default(),
+        };
+        let mut s = w.new_state();
+        let mut out = MotionOutput::default();
+        let mut steps = Vec::new();
+        let mut last = None;
+        for _ in 0..1000 {
+            w.tick(&mut s, &input, &mut out).unwrap();
+            let c = &s.core;
+            // a step starts where the stepping clock begins again
+            if let Mode::Stepping(t) = c.mode {
+                if last.is_none_or(|l| t < l) {
+                    steps.push((c.support, c.next, c.filter.current));
+                }
+                last = Some(t);
+            }
+            if steps.len() == 2 {
+                break;
+            }
+        }
+        assert_eq!(steps.len(), 2, "two steps started");
+        let (support, first, cmd) = steps[0];
+        // by the first swing the filter has reached the command
+        assert!(
+            (cmd.vx - 0.2).abs() < 1e-9 && (cmd.yaw_rate - 0.3).abs() < 1e-9,
+            "{cmd:?}"
+        );
+        let mut want = cmd;
+        want.vy = 0.0;
+        want.yaw_rate *= 0.5;
+        assert_eq!(first, w.next_footprint(&support, &want));
+        // the left foot leads the leftward, counter-clockwise command: it swings first, forward, turned by
+        // half the command's step turn, at the nominal separation
+        assert_eq!(first.side, Side::Left);
+        let rel = support.pose.relative(&first.pose);
+        let ideal = w.next_footprint(&support, &cmd);
+        let full_turn = wrap(ideal.pose.yaw - support.pose.yaw);
+        assert!(rel.x > 0.05, "{rel:?}");
+        assert!(
+            (rel.yaw - 0.5 * full_turn).abs() < 1e-9,
+            "{rel:?} against {full_turn}"
+        );
+        assert!((rel.y - w.params().foot_separation).abs() < 0.02, "{rel:?}");
+        // the second step: the command's own
+        let (support2, second, cmd2) = steps[1];
+        assert_eq!(second, w.next_footprint(&support2, &cmd2));
     }
 
     /// Every step the planner makes from a command lies in the ellipsoid of the largest steps, and a command

@@ -507,10 +507,11 @@ fn zmp_walks_1_m_backwards_without_falling() {
     let s = walk(0, &options, WalkCommand::walk(-0.2, 0.0, 0.0), 14.0);
     println!("{s}");
     assert_eq!(s.fell_at, None, "{s}");
-    // Plan 1.59 m back (max_step_backward 0.05 m; at 0.08 it fell after 4.5 s). Measured 1.70 m on seed 0
-    // (seeds 1-5: 1.69-1.71 m; 1.64 m before the gyro calibration fix, 1.25 m when the swing foot rose from
-    // rest and landed 64 ms early).
-    assert!((-1.85..=-0.8).contains(&s.displacement[0]), "{s}");
+    // Plan 1.63 m back (max_step_backward 0.05 m; at 0.08 it fell after 4.5 s; 1.59 m before the first step
+    // followed the command in effect). Measured 1.87 m on seed 0 (1.82 m before that; 1.70 m before the swing
+    // and timing terms, seeds 1-5 1.69-1.71 m; 1.64 m before the gyro calibration fix, 1.25 m when the swing
+    // foot rose from rest and landed 64 ms early).
+    assert!((-2.0..=-0.8).contains(&s.displacement[0]), "{s}");
     assert!(s.heading_error.abs() < 6f64.to_radians(), "{s}");
 }
 
@@ -640,6 +641,35 @@ fn zmp_stance_hip_pitch_against_the_sensed_chest_pitch_keeps_the_cop_in_the_sole
     );
 }
 
+/// `balance.pitch_time` (zmp.toml) 2 s: the leak of the gyro's pitch integral against which the stance hip
+/// pitch leans. With 1 s the integral forgot the chest's lean within a stance or two, and on seeds 3 and 5 the
+/// 1 m circle's COP left the sole for ~20 ms at the start of every single support (the trailing foot still
+/// loaded): 94.7 and 93.8 % over 31.4 s. Seed 5, 10 s of the circle's command (measured 97.1 % at 2 s,
+/// 94.4 % at 1 s).
+#[test]
+fn zmp_the_sensed_chest_pitch_leaking_over_2_s_keeps_the_cop_in_the_sole_on_the_circle_on_seed_5() {
+    let run = |pitch_time: f64| {
+        let mut params = ZmpParams::builtin();
+        params.balance.pitch_time = pitch_time;
+        let (mut sim, mut w) = driver(5, zmp_walker(params), WalkCommand::walk(0.2, 0.0, 0.2));
+        w.run_for(&mut sim, 10.0).unwrap();
+        w.summary(&sim)
+    };
+    let builtin = ZmpParams::builtin().balance.pitch_time;
+    assert!(builtin >= 2.0, "{builtin}");
+    let (slow, fast) = (run(builtin), run(1.0));
+    println!("{builtin} s\n{slow}1 s\n{fast}");
+    assert_eq!(slow.fell_at, None, "{slow}");
+    let (a, b) = (
+        slow.cop_in_stance_sole.unwrap(),
+        fast.cop_in_stance_sole.unwrap(),
+    );
+    assert!(
+        a >= 0.96 && a > b + 0.015,
+        "COP in the sole {a} at {builtin} s, {b} at 1 s"
+    );
+}
+
 /// `compliance.yaw` (zmp.toml): yawing the body on its stance foot, the stance hip yaw servo yields to the body's
 /// yaw inertia as the turn slows, so that each swing foot landed about 1 degree further round than planned
 /// (turning in place 9 % more than the plan). Against that load the walk turns as planned (seed 0, 6 s at
@@ -704,6 +734,37 @@ fn zmp_steps_without_fore_aft_travel_land_on_time_with_the_descent_led() {
         let cop = on.cop_in_stance_sole.unwrap();
         assert!(cop >= 0.95, "COP in the stance sole {cop}\n{on}");
     }
+}
+
+/// The ZMP walk's first step follows the command in effect when its swing starts. It was committed at the start
+/// command, on the filter's first tick: an in-place step, so that the second step made up the whole first stride
+/// and landed 19-21 ms late at every start. Three starts and stops at 0.3 m/s on seed 3 (measured: 18 of 18
+/// within 20 ms, median 7 ms, COP in the sole 98.0 %; before 16 of 18, 11 ms, 96.0 %).
+#[test]
+fn zmp_starts_land_their_first_steps_on_time() {
+    let schedule = CommandSchedule::parse(
+        "0 0.3 0 0\n2 stop\n4 0.3 0 0\n6 stop\n8 0.3 0 0\n10 stop\n",
+        "starts.txt",
+    )
+    .unwrap();
+    let mut sim = Sim::builtin(3).unwrap();
+    let walker = zmp_walker(ZmpParams::builtin());
+    let mut w =
+        WalkDriver::with_walker(&mut sim, walker, &WalkOptions::default(), schedule).unwrap();
+    w.run_for(&mut sim, 12.0).unwrap();
+    let s = w.summary(&sim);
+    println!("{s}");
+    assert_eq!(s.fell_at, None, "{s}");
+    assert!(
+        s.touchdowns >= 16 && s.touchdowns_within_20ms == s.touchdowns,
+        "{} of {} within 20 ms\n{s}",
+        s.touchdowns_within_20ms,
+        s.touchdowns
+    );
+    let d = s.median_touchdown_delay.unwrap();
+    assert!(d < 0.0095, "median touchdown delay {d} s\n{s}");
+    let cop = s.cop_in_stance_sole.unwrap();
+    assert!(cop >= 0.97, "COP in the stance sole {cop}\n{s}");
 }
 
 /// The Darwin walk with `params` (seed 1, default options), 5 s at 0.3 m/s.
