@@ -641,13 +641,12 @@ fn zmp_stance_hip_pitch_against_the_sensed_chest_pitch_keeps_the_cop_in_the_sole
     );
 }
 
-/// `balance.pitch_time` (zmp.toml) 2 s: the leak of the gyro's pitch integral against which the stance hip
-/// pitch leans. With 1 s the integral forgot the chest's lean within a stance or two, and on seeds 3 and 5 the
-/// 1 m circle's COP left the sole for ~20 ms at the start of every single support (the trailing foot still
-/// loaded): 94.7 and 93.8 % over 31.4 s. Seed 5, 10 s of the circle's command (measured 97.1 % at 2 s,
-/// 94.4 % at 1 s).
+/// `balance.pitch_time` (zmp.toml) 1.75 s: the leak of the gyro's pitch integral against which the stance hip
+/// pitch leans. With 1 s on seeds 3 and 5 the 1 m circle's COP left the sole for ~20 ms at the start of every
+/// single support (the trailing foot still loaded): 94.7 and 93.8 % over 31.4 s (97.2 and 95.9 % at 1.75 s).
+/// Seed 5, 10 s of the circle's command (measured 96.3 % at 1.75 s, 94.5 % at 1 s).
 #[test]
-fn zmp_the_sensed_chest_pitch_leaking_over_2_s_keeps_the_cop_in_the_sole_on_the_circle_on_seed_5() {
+fn zmp_the_sensed_chest_pitch_leaking_slower_keeps_the_cop_in_the_sole_on_the_circle_on_seed_5() {
     let run = |pitch_time: f64| {
         let mut params = ZmpParams::builtin();
         params.balance.pitch_time = pitch_time;
@@ -656,7 +655,7 @@ fn zmp_the_sensed_chest_pitch_leaking_over_2_s_keeps_the_cop_in_the_sole_on_the_
         w.summary(&sim)
     };
     let builtin = ZmpParams::builtin().balance.pitch_time;
-    assert!(builtin >= 2.0, "{builtin}");
+    assert!(builtin >= 1.5, "{builtin}");
     let (slow, fast) = (run(builtin), run(1.0));
     println!("{builtin} s\n{slow}1 s\n{fast}");
     assert_eq!(slow.fell_at, None, "{slow}");
