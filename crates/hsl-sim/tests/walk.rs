@@ -607,11 +607,38 @@ fn zmp_walk_meets_the_cop_and_touchdown_targets_on_seed_1() {
     );
 }
 
-/// The ZMP walk with `params` on seed 0 (default options), `seconds` of `command`.
-fn zmp_walk_seed_0(params: ZmpParams, command: WalkCommand, seconds: f64) -> WalkSummary {
-    let (mut sim, mut w) = driver(0, zmp_walker(params), command);
+/// The ZMP walk with `params` on `seed` (default options), `seconds` of `command`.
+fn zmp_walk_seed(seed: u64, params: ZmpParams, command: WalkCommand, seconds: f64) -> WalkSummary {
+    let (mut sim, mut w) = driver(seed, zmp_walker(params), command);
     w.run_for(&mut sim, seconds).unwrap();
     w.summary(&sim)
+}
+
+/// The ZMP walk with the built-in parameters changed by `edit`, on `seed`, `seconds` of `command`.
+fn zmp_walk_with(
+    seed: u64,
+    command: WalkCommand,
+    seconds: f64,
+    edit: impl FnOnce(&mut ZmpParams),
+) -> WalkSummary {
+    let mut params = ZmpParams::builtin();
+    edit(&mut params);
+    zmp_walk_seed(seed, params, command, seconds)
+}
+
+/// Asserts that `on` did not fall and kept the COP in the stance sole at least `min` of the single support and
+/// more than `margin` above `off`.
+fn assert_cop_above(on: &WalkSummary, off: &WalkSummary, min: f64, margin: f64) {
+    println!("on\n{on}off\n{off}");
+    assert_eq!(on.fell_at, None, "{on}");
+    let (cop_on, cop_off) = (
+        on.cop_in_stance_sole.unwrap(),
+        off.cop_in_stance_sole.unwrap(),
+    );
+    assert!(
+        cop_on >= min && cop_on > cop_off + margin,
+        "COP in the sole {cop_on} on, {cop_off} off"
+    );
 }
 
 /// `balance.hip_pitch` (zmp.toml): without it the chest leans 0.03-0.05 rad less than planned and rocks back
@@ -621,24 +648,11 @@ fn zmp_walk_seed_0(params: ZmpParams, command: WalkCommand, seconds: f64) -> Wal
 /// `compliance.yaw` 97.4 and 95.0 %, and on seeds 1 and 2 96.0 and 97.4 % on, 94.0 and 94.6 % off).
 #[test]
 fn zmp_stance_hip_pitch_against_the_sensed_chest_pitch_keeps_the_cop_in_the_sole_on_the_circle() {
-    let run = |hip_pitch: f64| {
-        let mut params = ZmpParams::builtin();
-        params.balance.hip_pitch = hip_pitch;
-        zmp_walk_seed_0(params, WalkCommand::walk(0.2, 0.0, 0.2), 10.0)
-    };
+    let circle = WalkCommand::walk(0.2, 0.0, 0.2);
+    let run = |v: f64| zmp_walk_with(0, circle, 10.0, |p| p.balance.hip_pitch = v);
     let builtin = ZmpParams::builtin().balance.hip_pitch;
     assert!(builtin > 0.0, "{builtin}");
-    let (on, off) = (run(builtin), run(0.0));
-    println!("on\n{on}off\n{off}");
-    assert_eq!(on.fell_at, None, "{on}");
-    let (cop_on, cop_off) = (
-        on.cop_in_stance_sole.unwrap(),
-        off.cop_in_stance_sole.unwrap(),
-    );
-    assert!(
-        cop_on >= 0.96 && cop_on > cop_off + 0.015,
-        "COP in the sole {cop_on} on, {cop_off} off"
-    );
+    assert_cop_above(&run(builtin), &run(0.0), 0.96, 0.015);
 }
 
 /// `balance.pitch_time` (zmp.toml) 1.75 s: the leak of the gyro's pitch integral against which the stance hip
@@ -647,26 +661,11 @@ fn zmp_stance_hip_pitch_against_the_sensed_chest_pitch_keeps_the_cop_in_the_sole
 /// Seed 5, 10 s of the circle's command (measured 96.3 % at 1.75 s, 94.5 % at 1 s).
 #[test]
 fn zmp_the_sensed_chest_pitch_leaking_slower_keeps_the_cop_in_the_sole_on_the_circle_on_seed_5() {
-    let run = |pitch_time: f64| {
-        let mut params = ZmpParams::builtin();
-        params.balance.pitch_time = pitch_time;
-        let (mut sim, mut w) = driver(5, zmp_walker(params), WalkCommand::walk(0.2, 0.0, 0.2));
-        w.run_for(&mut sim, 10.0).unwrap();
-        w.summary(&sim)
-    };
+    let circle = WalkCommand::walk(0.2, 0.0, 0.2);
+    let run = |v: f64| zmp_walk_with(5, circle, 10.0, |p| p.balance.pitch_time = v);
     let builtin = ZmpParams::builtin().balance.pitch_time;
     assert!(builtin >= 1.5, "{builtin}");
-    let (slow, fast) = (run(builtin), run(1.0));
-    println!("{builtin} s\n{slow}1 s\n{fast}");
-    assert_eq!(slow.fell_at, None, "{slow}");
-    let (a, b) = (
-        slow.cop_in_stance_sole.unwrap(),
-        fast.cop_in_stance_sole.unwrap(),
-    );
-    assert!(
-        a >= 0.96 && a > b + 0.015,
-        "COP in the sole {a} at {builtin} s, {b} at 1 s"
-    );
+    assert_cop_above(&run(builtin), &run(1.0), 0.96, 0.015);
 }
 
 /// `compliance.yaw` (zmp.toml): yawing the body on its stance foot, the stance hip yaw servo yields to the body's
@@ -675,11 +674,8 @@ fn zmp_the_sensed_chest_pitch_leaking_slower_keeps_the_cop_in_the_sole_on_the_ci
 /// 0.5 rad/s in place; measured 3.0 deg of heading error on, 11.4 off; over 13.6 s 7.7 and 31.1 deg).
 #[test]
 fn zmp_stance_hip_yaw_against_the_body_yaw_inertia_turns_as_planned() {
-    let run = |yaw: f64| {
-        let mut params = ZmpParams::builtin();
-        params.compliance.yaw = yaw;
-        zmp_walk_seed_0(params, WalkCommand::walk(0.0, 0.0, 0.5), 6.0)
-    };
+    let turn = WalkCommand::walk(0.0, 0.0, 0.5);
+    let run = |v: f64| zmp_walk_with(0, turn, 6.0, |p| p.compliance.yaw = v);
     let builtin = ZmpParams::builtin().compliance.yaw;
     assert!(builtin > 0.0, "{builtin}");
     let (on, off) = (run(builtin), run(0.0));
@@ -702,10 +698,8 @@ fn zmp_stance_hip_yaw_against_the_body_yaw_inertia_turns_as_planned() {
 /// 6 s, median 12 / 16 ms, 13 / 11 of 13 within 20 ms; sideways to the right 5 s, 8 / 14 ms, 10 / 9 of 10).
 #[test]
 fn zmp_steps_without_fore_aft_travel_land_on_time_with_the_descent_led() {
-    let run = |lead: f64, command: WalkCommand, seconds: f64| {
-        let mut params = ZmpParams::builtin();
-        params.swing_land_lead = lead;
-        zmp_walk_seed_0(params, command, seconds)
+    let run = |v: f64, command: WalkCommand, seconds: f64| {
+        zmp_walk_with(0, command, seconds, |p| p.swing_land_lead = v)
     };
     let builtin = ZmpParams::builtin().swing_land_lead;
     assert!(builtin > 0.0, "{builtin}");
