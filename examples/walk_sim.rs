@@ -2,7 +2,8 @@
 //! (the engine of `hsl-sim walk`, which prints the same summary) with a CSV row per control tick.
 //!
 //! `cargo run --release --example walk_sim -- [darwin|zmp] [vx] [vy] [yaw_rate] [seconds] [leg P gain] > walk.csv`
-//! (`HSL_WALK_PARAMS=file` for other gait parameters); the summary goes to standard error.
+//! (`HSL_WALK_PARAMS=file` for other gait parameters, `HSL_WALK_COMMANDS=file` for a timed command file as
+//! `hsl-sim walk --commands` reads); the summary goes to standard error.
 
 use std::io::Write;
 
@@ -23,7 +24,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..WalkOptions::default()
     };
     let mut sim = Sim::builtin(0)?;
-    let mut walk = WalkDriver::new(&mut sim, &options, CommandSchedule::constant(command))?;
+    // `HSL_WALK_COMMANDS=file`: a timed command file (as `hsl-sim walk --commands`) instead of the constant one
+    let schedule = match std::env::var_os("HSL_WALK_COMMANDS") {
+        Some(path) => CommandSchedule::load(path)?,
+        None => CommandSchedule::constant(command),
+    };
+    let mut walk = WalkDriver::new(&mut sim, &options, schedule)?;
     let per_tick = (0.008 / sim.model().options.dt).round() as u64;
     let mut f = std::io::BufWriter::new(std::io::stdout().lock());
     writeln!(
