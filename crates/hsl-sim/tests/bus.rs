@@ -437,3 +437,43 @@ fn power_on_angle_limits_on_the_bus_are_the_joint_ranges() {
         }
     }
 }
+
+/// Real time on a loaded host: a turn of the serving loop catches up on the steps that fell due meanwhile (up to
+/// 8 at a time), and stops at `max_sim_time` like the loop itself. It ran past it when the host was loaded
+/// (CI, 2026-12-18: `hsl-sim serve --realtime --seconds 1` ended at 1.001 s, 1001 steps). Here every turn of the
+/// loop takes 6 ms more than it would (the stop check sleeps), so the steps are caught up six or so at a time
+/// (without the check in the catch-up: 0.105 and 0.107 s in two of three runs, 0.1 when a batch happens to end
+/// there).
+#[test]
+fn a_real_time_serve_behind_its_clock_stops_at_its_end_time() {
+    use hsl_sim::bus::serve::{Endpoint, ServeOptions, Server};
+    use std::io::Write;
+    use std::time::Duration;
+    let (mut sim, mut bus) = setup(BusOptions::default());
+    let mut server = Server::bind(&Endpoint::Tcp("127.0.0.1:0".parse().unwrap())).unwrap();
+    let addr = server.local_addr().unwrap();
+    let client = std::thread::spawn(move || {
+        let mut c = std::net::TcpStream::connect(addr).unwrap();
+        // a PING to servo 1 starts the simulation's clock
+        c.write_all(&[0xFF, 0xFF, 1, 2, 1, !(1u8 + 2 + 1)]).unwrap();
+        std::thread::sleep(Duration::from_millis(600));
+    });
+    let options = ServeOptions {
+        max_sim_time: Some(0.1),
+        ..ServeOptions::realtime()
+    };
+    let slow = || {
+        std::thread::sleep(Duration::from_millis(6));
+        false
+    };
+    let report = server
+        .run(&mut sim, &mut bus, &options, &slow, &mut |_| {})
+        .unwrap();
+    client.join().unwrap();
+    assert!(report.missed_deadlines > 0, "the loop kept up: {report:?}");
+    assert!(
+        (sim.time() - 0.1).abs() < 1e-9,
+        "served {} s of the 0.1 asked",
+        sim.time()
+    );
+}

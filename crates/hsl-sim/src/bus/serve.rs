@@ -322,15 +322,17 @@ impl Server {
         // Real time: step k (counted from the first byte a client sent) is due at clock + k·dt.
         let mut due_steps: u64 = 0;
         let mut clock: Option<Instant> = None;
+        let ended = |sim: &Sim| {
+            options
+                .max_sim_time
+                .is_some_and(|t| sim.time() >= t - 1e-12)
+        };
         let result = loop {
             if stop() {
                 report.stopped = true;
                 break Ok(());
             }
-            if options
-                .max_sim_time
-                .is_some_and(|t| sim.time() >= t - 1e-12)
-            {
+            if ended(sim) {
                 break Ok(());
             }
             let mut timeout = Duration::from_millis(50);
@@ -338,6 +340,11 @@ impl Server {
                 // At most a few steps per turn, so that a simulation slower than real time still serves the bus.
                 let mut failed = None;
                 for _ in 0..8 {
+                    // a turn that catches up on late steps stops at the end time too (it overshot by a step
+                    // when the host was loaded)
+                    if ended(sim) {
+                        break;
+                    }
                     let due = clock + Duration::from_secs_f64((due_steps + 1) as f64 * dt);
                     let now = Instant::now();
                     if now < due {
