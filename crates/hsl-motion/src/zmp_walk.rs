@@ -678,6 +678,17 @@ impl ZmpWalk {
         )
     }
 
+    /// The step under way's share of the largest step forward, by its body poses (0 stepping back or in place,
+    /// or without `max_step_forward`; at most 1): what the swing sole's toe-up and the stance hip pitch term scale
+    /// with.
+    fn forward_share(&self, c: &Core) -> f64 {
+        if self.params.max_step_forward <= 0.0 {
+            return 0.0;
+        }
+        let step = c.support.body.relative(&c.next.body).x;
+        (step / self.params.max_step_forward).clamp(0.0, 1.0)
+    }
+
     /// Where the swing foot's descent from `from` to `to` ends, as a fraction of the single support: earlier by
     /// `swing_land_lead` on a step without fore-aft travel (along `from`'s heading), by less in proportion to
     /// that travel, at the end from `max_step_forward` of it on.
@@ -897,9 +908,8 @@ impl ZmpWalk {
         odom_from_sole[si] = feet_planar[0].to_iso();
         // the swing sole pitched toe up (about its own -y) in proportion to the lift and to how far forward
         // the step goes (its share of the largest step forward; none stepping back or in place)
-        let toe_up = if self.params.foot_height > 0.0 && self.params.max_step_forward > 0.0 {
-            let step = c.support.body.relative(&c.next.body).x;
-            let forward = (step / self.params.max_step_forward).clamp(0.0, 1.0);
+        let forward = self.forward_share(&c);
+        let toe_up = if self.params.foot_height > 0.0 {
             self.params.swing_toe_up * forward * lift / self.params.foot_height
         } else {
             0.0
@@ -988,9 +998,7 @@ impl ZmpWalk {
             // the chest's pitch (fb is the backward pitch rate), and the stance hip pitch against it
             let b = &self.params.balance;
             c.chest_pitch += -fb * dt - c.chest_pitch * dt / b.pitch_time;
-            if b.hip_pitch > 0.0 && self.params.max_step_forward > 0.0 {
-                let step = c.support.body.relative(&c.next.body).x;
-                let forward = (step / self.params.max_step_forward).clamp(0.0, 1.0);
+            if b.hip_pitch > 0.0 {
                 let offset = b.hip_pitch * forward * c.chest_pitch;
                 for side in [Side::Right, Side::Left] {
                     if support == Support::Double || side == c.support.side {
@@ -1133,6 +1141,15 @@ mod tests {
     use super::*;
     use crate::balance::{GYRO_CALIBRATION_WINDOW, SensorReading};
 
+    /// A tick's input at the built-in control period.
+    fn input(command: WalkCommand, sensors: SensorReading) -> TickInput {
+        TickInput {
+            dt: 0.008,
+            command,
+            sensors,
+        }
+    }
+
     fn walk_with(p: ZmpParams) -> ZmpWalk {
         ZmpWalk::new(
             Arc::new(BodyModel::builtin().unwrap()),
@@ -1250,11 +1267,7 @@ mod tests {
         let p = w.params().clone();
         assert!(p.swing_toe_up > 0.0);
         for (vx, share) in [(0.3, 0.3 * w.step_time() / p.max_step_forward), (-0.1, 0.0)] {
-            let input = TickInput {
-                dt: 0.008,
-                command: WalkCommand::walk(vx, 0.0, 0.0),
-                sensors: SensorReading::default(),
-            };
+            let input = input(WalkCommand::walk(vx, 0.0, 0.0), SensorReading::default());
             let mut s = w.new_state();
             let mut out = MotionOutput::default();
             let mut top = 0.0f64;
@@ -1293,11 +1306,8 @@ mod tests {
     #[test]
     fn no_balance_feedback_standing_before_the_gyro_is_calibrated() {
         let w = walk_with(ZmpParams::builtin());
-        let stand = |raw: Option<[u16; 3]>| TickInput {
-            dt: 0.008,
-            command: WalkCommand::default(),
-            sensors: SensorReading { gyro_raw: raw },
-        };
+        let stand =
+            |raw: Option<[u16; 3]>| input(WalkCommand::default(), SensorReading { gyro_raw: raw });
         let (mut s, mut none) = (w.new_state(), w.new_state());
         let (mut a, mut b) = (MotionOutput::default(), MotionOutput::default());
         // a zero-rate offset of 18 and -12 counts, as a gyro with a bias reads standing still
@@ -1357,14 +1367,11 @@ mod tests {
     fn swing_pitch_takes_the_pitch_feedback_off_the_swing_leg_only() {
         let walk = |w: f64| calibrated_walk(|p| p.balance.swing_pitch = w);
         let (all, stance) = (walk(1.0), walk(0.0));
-        let input = TickInput {
-            dt: 0.008,
-            command: WalkCommand::walk(0.2, 0.0, 0.0),
-            // a constant pitch and roll rate
-            sensors: SensorReading {
-                gyro_raw: Some([530, 500, 512]),
-            },
+        // a constant pitch and roll rate
+        let gyro = SensorReading {
+            gyro_raw: Some([530, 500, 512]),
         };
+        let input = input(WalkCommand::walk(0.2, 0.0, 0.0), gyro);
         let (mut sa, mut sb) = (all.new_state(), stance.new_state());
         let (mut a, mut b) = (MotionOutput::default(), MotionOutput::default());
         let (mut single, mut double) = (0, 0);
@@ -1409,13 +1416,12 @@ mod tests {
             (WalkCommand::walk(0.3, 0.0, 0.0), true),
             (WalkCommand::walk(0.0, 0.1, 0.0), false),
         ] {
-            let input = TickInput {
-                dt: 0.008,
+            let input = input(
                 command,
-                sensors: SensorReading {
+                SensorReading {
                     gyro_raw: Some(raw),
                 },
-            };
+            );
             let (mut sa, mut sb) = (on.new_state(), off.new_state());
             let (mut a, mut b) = (MotionOutput::default(), MotionOutput::default());
             let (mut pitch, mut full) = (0.0, 0);
@@ -1469,11 +1475,7 @@ mod tests {
             (WalkCommand::walk(0.0, 0.0, 0.5), true),
             (WalkCommand::walk(0.3, 0.0, 0.0), false),
         ] {
-            let input = TickInput {
-                dt: 0.008,
-                command,
-                sensors: SensorReading::default(),
-            };
+            let input = input(command, SensorReading::default());
             let (mut sa, mut sb) = (on.new_state(), off.new_state());
             let (mut a, mut b) = (MotionOutput::default(), MotionOutput::default());
             let yaw_of = |o: &MotionOutput| {
@@ -1549,12 +1551,8 @@ mod tests {
         p.com_lead = 0.024;
         let ahead = walk_with(p);
         let d = 3;
-        let input = TickInput {
-            dt: 0.008,
-            // no turn: the body heads along +x, sideways is y
-            command: WalkCommand::walk(0.3, 0.05, 0.0),
-            sensors: SensorReading::default(),
-        };
+        // no turn: the body heads along +x, sideways is y
+        let input = input(WalkCommand::walk(0.3, 0.05, 0.0), SensorReading::default());
         let run = |w: &ZmpWalk| {
             let mut s = w.new_state();
             let mut out = MotionOutput::default();
@@ -1593,11 +1591,7 @@ mod tests {
     fn the_first_step_follows_the_command_in_effect_when_its_swing_starts() {
         let w = walk_with(ZmpParams::builtin());
         let command = WalkCommand::walk(0.2, 0.05, 0.3);
-        let input = TickInput {
-            dt: 0.008,
-            command,
-            sensors: SensorReading::default(),
-        };
+        let input = input(command, SensorReading::default());
         let mut s = w.new_state();
         let mut out = MotionOutput::default();
         let mut steps = Vec::new();
