@@ -24,6 +24,12 @@ for those two scenes (requirements-test.txt).
     cargo build --release -p hsl-sim --bin hsl-sim
     python3 benches/mujoco_compare.py [--scene stand|squat|walk] [--seconds 20] [--dt 0.001] [--hsl-bin PATH]
                                       [--walk-args "--gait zmp --vx 0.3"]
+                                      [--velocity-products semi-implicit|explicit|both]
+
+`--velocity-products` is hsl-sim's flag of the same name: `semi-implicit` (hsl's default, rapier's
+integration of the Coriolis, centrifugal and gyroscopic forces) or `explicit` (those forces from the step's
+start, as MuJoCo's implicitfast, the integrator MuJoCo runs here, treats them: the like-for-like setting);
+`both` (the default) runs hsl both ways, alternated with the MuJoCo run, and prints a ratio for each.
 """
 import argparse
 import os
@@ -46,14 +52,14 @@ LEG_PREFIXES = ("r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle")
 FALLEN = 0.6
 
 
-def hsl_command(binary, scene, seconds, dt, walk_args):
+def hsl_command(binary, scene, seconds, dt, walk_args, velocity_products="semi-implicit"):
     cmd = [binary]
     if scene == "walk":
         # the walk runs at hsl's 1 ms step, after its settle (3 s unless --walk-args sets --settle)
         cmd += ["walk", "--seconds", str(seconds)] + shlex.split(walk_args)
     else:
         cmd += [scene, "--seconds", str(seconds), "--dt", str(dt)]
-    return cmd
+    return cmd + ["--velocity-products", velocity_products]
 
 
 def recorded_goals(cmd, dt, names):
@@ -150,32 +156,41 @@ def main():
                     help="hsl-sim walk flags for the walk scene (default: %(default)s)")
     target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
     ap.add_argument("--hsl-bin", default=os.path.join(target, "release", "hsl-sim"))
+    ap.add_argument("--velocity-products", choices=["semi-implicit", "explicit", "both"], default="both",
+                    help="hsl-sim's integration of the velocity-product forces (default: %(default)s)")
     a = ap.parse_args()
     if a.scene == "walk" and a.dt != 0.001:
         sys.exit("--dt: the walk scene runs at hsl-sim walk's 1 ms step")
     if not os.path.exists(a.hsl_bin):
         sys.exit(f"{a.hsl_bin} not found: cargo build --release -p hsl-sim --bin hsl-sim")
-    cmd = hsl_command(a.hsl_bin, a.scene, a.seconds, a.dt, a.walk_args)
+    modes = ["semi-implicit", "explicit"] if a.velocity_products == "both" else [a.velocity_products]
+    cmds = {v: hsl_command(a.hsl_bin, a.scene, a.seconds, a.dt, a.walk_args, v) for v in modes}
     m = mujoco_model.build_model(a.dt)
     goals = None
     if a.scene != "stand":
-        goals = recorded_goals(cmd, a.dt, [m.actuator(i).name for i in range(m.nu)])
-    h = run_hsl(cmd)
-    # the same number of steps (the walk's include its settle)
-    mj = run_mujoco(m, h["steps"], a.dt, a.scene, goals)
-    hsl_sps = h["steps"] / h["wall"]
+        # MuJoCo replays the goals of hsl's default (semi-implicit) run
+        goals = recorded_goals(hsl_command(a.hsl_bin, a.scene, a.seconds, a.dt, a.walk_args), a.dt,
+                               [m.actuator(i).name for i in range(m.nu)])
+    # hsl (each mode), then MuJoCo, in one session; the same number of steps (the walk's include its settle)
+    runs = {v: run_hsl(c) for v, c in cmds.items()}
+    steps = next(iter(runs.values()))["steps"]
+    mj = run_mujoco(m, steps, a.dt, a.scene, goals)
     mj_sps = mj["steps"] / mj["wall"]
     # CPU time is robust against other load on the machine; the hsl figure includes loading the
     # model (a few ms), MuJoCo's covers its rollout only (not building the model or the goals).
-    hsl_cpu = h["steps"] / h["cpu"]
     mj_cpu = mj["steps"] / mj["cpu"]
     extra = f", walk {a.walk_args}" if a.scene == "walk" else ""
-    print(f"scene: MRL-HSL {a.scene}{extra}, {h['steps']} steps at dt = {a.dt} s")
-    print(f"hsl-sim     : {hsl_sps:8.0f} steps/s wall, {hsl_cpu:8.0f} steps/s CPU  (fell: {h['fell']})")
-    print(f"MuJoCo {mj['version']}: {mj_sps:8.0f} steps/s wall, {mj_cpu:8.0f} steps/s CPU  "
+    print(f"scene: MRL-HSL {a.scene}{extra}, {steps} steps at dt = {a.dt} s")
+    for v, h in runs.items():
+        hsl_sps, hsl_cpu = h["steps"] / h["wall"], h["steps"] / h["cpu"]
+        print(f"hsl-sim, velocity products {v:13}: {hsl_sps:8.0f} steps/s wall, {hsl_cpu:8.0f} steps/s CPU  "
+              f"(fell: {h['fell']})")
+    print(f"MuJoCo {mj['version']} (implicitfast)      : {mj_sps:8.0f} steps/s wall, {mj_cpu:8.0f} steps/s CPU  "
           f"(nv {mj['nv']}, chest z {mj['z0']:.4f} -> {mj['z']:.4f} m, lowest {mj['z_min']:.4f} m"
           + (f"; fell at {mj['fell_at']:.2f} s: not the same scene after that" if mj["fell_at"] else "") + ")")
-    print(f"ratio hsl/MuJoCo: {hsl_sps / mj_sps:.3f} (wall), {hsl_cpu / mj_cpu:.3f} (CPU)")
+    for v, h in runs.items():
+        hsl_sps, hsl_cpu = h["steps"] / h["wall"], h["steps"] / h["cpu"]
+        print(f"ratio hsl ({v})/MuJoCo: {hsl_sps / mj_sps:.3f} (wall), {hsl_cpu / mj_cpu:.3f} (CPU)")
 
 
 if __name__ == "__main__":

@@ -38,7 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     for k in 0..walk.total_steps(&sim, arg(4, 12.0)) {
         walk.step(&mut sim)?;
-        if k % per_tick != 0 {
+        if std::env::var_os("HSL_WALK_EVERY_STEP").is_none() && k % per_tick != 0 {
             continue;
         }
         let out = walk.output();

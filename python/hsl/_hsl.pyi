@@ -8,7 +8,7 @@ copy): changing it changes nothing in hsl, and it does not follow later steps.
 
 from os import PathLike
 from types import TracebackType
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Type, Union
+from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Type, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -660,6 +660,7 @@ class Sim:
         goals: bool = False,
         ball: Optional[Sequence[float]] = None,
         ball_size: int = 1,
+        velocity_products: Literal["semi-implicit", "explicit"] = "semi-implicit",
     ) -> None:
         """The built-in robot; ``seed`` seeds the sensor noise; ``dt`` the timestep [s] (default
         the model's); ``noise=False`` gives exact sensor readings (no noise, no bias);
@@ -668,7 +669,10 @@ class Sim:
         frame is the field's: origin at the centre mark), ``goals=True`` adds both goals (colliders),
         ``ball=(x, y)`` a FIFA ball of ``ball_size`` (1..=5; 1: r 0.07 m, 0.205 kg) resting there [m]
         (on the floor too). ``goals`` without ``field`` or a ball of another length is an
-        ArgumentError, a ball off the ground an InvalidParameterError."""
+        ArgumentError, a ball off the ground an InvalidParameterError. ``velocity_products="explicit"``
+        integrates the Coriolis, centrifugal and gyroscopic forces of the free motion explicitly, as
+        MuJoCo's ``implicitfast`` does (about 14 % less CPU per step; a fast undamped swing then slowly
+        gains energy), instead of semi-implicitly (the default); another string is an ArgumentError."""
     @staticmethod
     def from_urdf(
         path: _Path,
@@ -681,13 +685,17 @@ class Sim:
         goals: bool = False,
         ball: Optional[Sequence[float]] = None,
         ball_size: int = 1,
+        velocity_products: Literal["semi-implicit", "explicit"] = "semi-implicit",
     ) -> "Sim":
         """A robot from a URDF file and optionally its robot.toml configuration (documented
-        defaults otherwise). Raises FileNotFoundError (SimFileNotFoundError) for a missing file and
+        defaults otherwise); the keywords as in :class:`Sim`. Raises FileNotFoundError (SimFileNotFoundError) for a missing file and
         a SimError subclass for an invalid one."""
     @property
     def fixed_base(self) -> bool:
         """Whether the chest is fixed to the world."""
+    @property
+    def velocity_products(self) -> Literal["semi-implicit", "explicit"]:
+        """How the free motion integrates the velocity-product forces (the ``velocity_products=`` keyword)."""
     def servo(self, key: _JointKey) -> Servo:
         """The servo of the joint named ``key`` or with Dynamixel ID ``key`` (a live handle on its
         registers). ``UnknownJointError`` / ``UnknownJointIdError`` for an unknown key,
@@ -1154,10 +1162,11 @@ class VecSim:
         goals: bool = False,
         ball: Optional[Sequence[float]] = None,
         ball_size: int = 1,
+        velocity_products: Literal["semi-implicit", "explicit"] = "semi-implicit",
     ) -> None:
         """``n`` >= 1 envs; ``threads`` OS threads for ``step`` (default: every core); ``dt``,
-        ``noise``, ``fixed_base`` and the scene (``field``, ``goals``, ``ball``, ``ball_size``) as in
-        :class:`Sim`."""
+        ``noise``, ``fixed_base``, the scene (``field``, ``goals``, ``ball``, ``ball_size``) and
+        ``velocity_products`` as in :class:`Sim`."""
     @staticmethod
     def from_sims(sims: Sequence[Sim], threads: Optional[int] = None) -> "VecSim":
         """A VecSim of copies of ``sims`` (full states): env ``i`` continues ``sims[i]`` bit for bit. Their

@@ -221,6 +221,26 @@ def test_pickle_of_a_urdf_sim_with_options(tmp_path, monkeypatch):
     assert np.array_equal(run(sim, 50), run(other, 50))
 
 
+def test_explicit_velocity_products_run_close_to_the_default_and_pickle():
+    """velocity_products="explicit" (MuJoCo's implicitfast treatment of the Coriolis forces) changes the
+    integration, by little on the robot; a pickled or VecSim copy keeps it; a bad value is an ArgumentError."""
+    semi, explicit = hsl.Sim(seed=2), hsl.Sim(seed=2, velocity_products="explicit")
+    assert semi.velocity_products == "semi-implicit" and explicit.velocity_products == "explicit"
+    a, b = run(semi), run(explicit)
+    assert not np.array_equal(a, b), "the keyword did not change the integration"
+    assert np.abs(a - b).max() < 1e-3, f"{np.abs(a - b).max()} rad apart after 0.2 s"
+    other = pickle.loads(pickle.dumps(explicit))
+    assert other.velocity_products == "explicit"
+    assert np.array_equal(run(explicit, 50), run(other, 50))
+    v = hsl.VecSim(2, seed=4, threads=1, velocity_products="explicit")
+    lone = hsl.Sim(seed=5, velocity_products="explicit")
+    v.step(100)
+    lone.step(100)
+    assert np.array_equal(v.joint_positions()[1], lone.q)
+    with pytest.raises(hsl.ArgumentError, match="semi-implicit"):
+        hsl.Sim(velocity_products="implicit")
+
+
 def test_state_bytes_of_another_model_or_garbage_are_refused():
     sim = hsl.Sim()
     sim.step(3)

@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use hsl_sim::rapier3d_f64::math::{Pose, Rotation, Vector};
 use hsl_sim::record::{Recorder, RecorderOptions};
-use hsl_sim::{BodyRef, JointRef, Model, SimOptions, Wrench, WrenchFrame};
+use hsl_sim::{BodyRef, JointRef, Model, SimOptions, VelocityProducts, Wrench, WrenchFrame};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -22,15 +22,16 @@ use crate::errors;
 static BUILTIN: PyOnceLock<Arc<Model>> = PyOnceLock::new();
 static BUILTIN_EXACT: PyOnceLock<Arc<Model>> = PyOnceLock::new();
 
-fn options(dt: Option<f64>, noise: bool, fixed_base: bool, scene: &Scene) -> SimOptions {
-    let mut o = SimOptions::default();
-    if let Some(dt) = dt {
-        o.dt = dt;
+fn options(origin: &Origin) -> SimOptions {
+    let d = SimOptions::default();
+    SimOptions {
+        dt: origin.dt.unwrap_or(d.dt),
+        sensor_noise: origin.noise,
+        fixed_base: origin.fixed_base,
+        scene: origin.scene.options,
+        velocity_products: origin.velocity_products,
+        ..d
     }
-    o.sensor_noise = noise;
-    o.fixed_base = fixed_base;
-    o.scene = scene.options;
-    o
 }
 
 /// The scene keywords of `Sim(...)`: `field`, `goals`, `ball` (x, y) or None, `ball_size`.
@@ -101,15 +102,27 @@ pub(crate) struct Origin {
     pub(crate) noise: bool,
     pub(crate) fixed_base: bool,
     pub(crate) scene: Scene,
+    pub(crate) velocity_products: VelocityProducts,
+}
+
+/// The `velocity_products=` keyword: `"semi-implicit"` or `"explicit"`; another string is an
+/// `ArgumentError` naming both.
+pub(crate) fn velocity_products_arg(s: &str) -> PyResult<VelocityProducts> {
+    s.parse()
+        .map_err(|e: String| errors::arg_err(format!("velocity_products: {e}")))
 }
 
 impl Origin {
     /// The model, shared with every other Sim of the default built-in robot.
     pub(crate) fn model(&self, py: Python<'_>) -> PyResult<Arc<Model>> {
-        let o = options(self.dt, self.noise, self.fixed_base, &self.scene);
+        let o = options(self);
         let r = match &self.urdf {
             Some((path, config)) => py.detach(|| Model::from_urdf(path, config.as_deref(), o)),
-            None if self.dt.is_none() && !self.fixed_base && self.scene.is_default() => {
+            None if self.dt.is_none()
+                && !self.fixed_base
+                && self.scene.is_default()
+                && self.velocity_products == VelocityProducts::default() =>
+            {
                 let cell = if self.noise { &BUILTIN } else { &BUILTIN_EXACT };
                 return cell
                     .get_or_try_init(py, || {
@@ -331,9 +344,12 @@ impl PySim {
     /// model's); `noise=False` gives exact sensor readings; `fixed_base=True` holds the chest fixed in
     /// the world (bench tests). `field=True` puts it on the centre mark of a RoboCup KidSize field of
     /// artificial turf (facing +x), `goals=True` adds the goals, `ball=(x, y)` a FIFA ball of
-    /// `ball_size` (1..=5) resting there [m].
+    /// `ball_size` (1..=5) resting there [m]. `velocity_products="explicit"` integrates the Coriolis,
+    /// centrifugal and gyroscopic forces of the free motion explicitly, as MuJoCo's `implicitfast` does
+    /// (about 14 % less CPU per step; a fast undamped swing then gains energy slowly), instead of
+    /// semi-implicitly (`"semi-implicit"`, the default).
     #[new]
-    #[pyo3(signature = (seed=None, dt=None, noise=true, fixed_base=false, field=false, goals=false, ball=None, ball_size=1))]
+    #[pyo3(signature = (seed=None, dt=None, noise=true, fixed_base=false, field=false, goals=false, ball=None, ball_size=1, velocity_products="semi-implicit"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -345,6 +361,7 @@ impl PySim {
         goals: bool,
         ball: Option<Vec<f64>>,
         ball_size: u8,
+        velocity_products: &str,
     ) -> PyResult<Self> {
         let seed = seed_arg(seed)?;
         let origin = Origin {
@@ -353,6 +370,7 @@ impl PySim {
             noise,
             fixed_base,
             scene: Scene::new(py, field, goals, ball, ball_size)?,
+            velocity_products: velocity_products_arg(velocity_products)?,
         };
         let sim =
             hsl_sim::Sim::new(origin.model(py)?, seed).map_err(|e| errors::sim_err(py, &e))?;
@@ -362,7 +380,7 @@ impl PySim {
     /// A robot from a URDF file and optionally its robot.toml configuration (the documented defaults
     /// otherwise: every joint an MX-106, IDs in URDF order). Meshes resolve against the URDF's folder.
     #[staticmethod]
-    #[pyo3(signature = (path, config=None, seed=None, dt=None, noise=true, fixed_base=false, field=false, goals=false, ball=None, ball_size=1))]
+    #[pyo3(signature = (path, config=None, seed=None, dt=None, noise=true, fixed_base=false, field=false, goals=false, ball=None, ball_size=1, velocity_products="semi-implicit"))]
     #[allow(clippy::too_many_arguments)]
     fn from_urdf(
         py: Python<'_>,
@@ -376,6 +394,7 @@ impl PySim {
         goals: bool,
         ball: Option<Vec<f64>>,
         ball_size: u8,
+        velocity_products: &str,
     ) -> PyResult<Self> {
         let seed = seed_arg(seed)?;
         // Absolute paths, so that an unpickled copy finds the files from any working directory.
@@ -386,6 +405,7 @@ impl PySim {
             noise,
             fixed_base,
             scene: Scene::new(py, field, goals, ball, ball_size)?,
+            velocity_products: velocity_products_arg(velocity_products)?,
         };
         let model = origin.model(py)?;
         let sim = hsl_sim::Sim::new(model, seed).map_err(|e| errors::sim_err(py, &e))?;
@@ -862,6 +882,13 @@ impl PySim {
         self.model().options.fixed_base
     }
 
+    /// How the free motion integrates the velocity-product forces: `"semi-implicit"` (the default) or
+    /// `"explicit"` (the `velocity_products=` keyword).
+    #[getter]
+    fn velocity_products(&self) -> String {
+        self.model().options.velocity_products.to_string()
+    }
+
     /// The servo of the joint named `key` or with Dynamixel ID `key`: a live handle on its registers.
     /// A passive joint is an `UnknownServoError`, an unknown name or ID an `UnknownJointError` /
     /// `UnknownJointIdError`.
@@ -919,6 +946,7 @@ impl PySim {
             self.origin.scene.goals,
             self.origin.scene.ball.map(|b| b.to_vec()),
             self.origin.scene.ball_size,
+            self.origin.velocity_products.to_string(),
         )
             .into_pyobject(py)?;
         Ok((f, args))
@@ -1161,7 +1189,7 @@ fn wrench(
 
 /// Unpickles a `Sim` (its `__reduce__`): the model rebuilt from how it was made, then the state.
 #[pyfunction]
-#[pyo3(signature = (urdf, config, dt, noise, fixed_base, state, field=false, goals=false, ball=None, ball_size=1))]
+#[pyo3(signature = (urdf, config, dt, noise, fixed_base, state, field=false, goals=false, ball=None, ball_size=1, velocity_products="semi-implicit"))]
 #[allow(clippy::too_many_arguments)]
 pub fn _sim_from_pickle(
     py: Python<'_>,
@@ -1175,6 +1203,7 @@ pub fn _sim_from_pickle(
     goals: bool,
     ball: Option<Vec<f64>>,
     ball_size: u8,
+    velocity_products: &str,
 ) -> PyResult<PySim> {
     let origin = Origin {
         urdf: urdf.map(|u| (u, config)),
@@ -1182,6 +1211,7 @@ pub fn _sim_from_pickle(
         noise,
         fixed_base,
         scene: Scene::new(py, field, goals, ball, ball_size)?,
+        velocity_products: velocity_products_arg(velocity_products)?,
     };
     let model = origin.model(py)?;
     let sim = hsl_sim::Sim::from_state_bytes(model, state).map_err(|e| errors::sim_err(py, &e))?;

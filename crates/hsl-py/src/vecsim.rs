@@ -216,10 +216,10 @@ impl PyVecSim {
 #[pymethods]
 impl PyVecSim {
     /// `n` simulations of the built-in robot, env `i` seeded `seed + i`, stepped on `threads` OS
-    /// threads (default: every core). `dt`, `noise` and `fixed_base` as in `Sim()`; all envs share one
-    /// model. The results do not depend on `threads`.
+    /// threads (default: every core). `dt`, `noise`, `fixed_base`, the scene and `velocity_products` as
+    /// in `Sim()`; all envs share one model. The results do not depend on `threads`.
     #[new]
-    #[pyo3(signature = (n, seed=None, threads=None, dt=None, noise=true, fixed_base=false, field=false, goals=false, ball=None, ball_size=1))]
+    #[pyo3(signature = (n, seed=None, threads=None, dt=None, noise=true, fixed_base=false, field=false, goals=false, ball=None, ball_size=1, velocity_products="semi-implicit"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -233,6 +233,7 @@ impl PyVecSim {
         goals: bool,
         ball: Option<Vec<f64>>,
         ball_size: u8,
+        velocity_products: &str,
     ) -> PyResult<Self> {
         let n = errors::u64_arg(n, "n")?;
         if n == 0 {
@@ -245,6 +246,7 @@ impl PyVecSim {
             noise,
             fixed_base,
             scene: Scene::new(py, field, goals, ball, ball_size)?,
+            velocity_products: crate::sim::velocity_products_arg(velocity_products)?,
         };
         let model = origin.model(py)?;
         let mut batch = py

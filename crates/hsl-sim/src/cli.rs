@@ -15,6 +15,7 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::{CommandFactory, Parser, Subcommand};
 
+use crate::VelocityProducts;
 pub use crate::fall::FallDetector;
 use crate::record::{RecordError, RecorderOptions, StartStamp};
 use crate::scenario::{Scenario, ScenarioKind};
@@ -122,6 +123,10 @@ pub struct Args {
     /// rapier solver iterations per step, 1..=50 (each one rebuilds the multibody mass matrix).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=50))]
     pub solver_iterations: u64,
+    /// The velocity-product (Coriolis, centrifugal, gyroscopic) forces of the free motion: `semi-implicit`
+    /// (rapier's, energy-stable) or `explicit` (as MuJoCo's implicitfast; about 14 % less CPU per step).
+    #[arg(long, default_value = "semi-implicit", value_parser = parse_velocity_products)]
+    pub velocity_products: VelocityProducts,
     /// Servo parameters: `identified` (measured on real servos) or `datasheet` (the ROBOTIS datasheet read
     /// back, for comparison).
     #[arg(long, default_value = "identified", value_parser = parse_servo_model)]
@@ -142,6 +147,10 @@ fn parse_scenario(s: &str) -> Result<ScenarioKind, String> {
 }
 
 fn parse_servo_model(s: &str) -> Result<ServoModelKind, String> {
+    s.parse()
+}
+
+fn parse_velocity_products(s: &str) -> Result<VelocityProducts, String> {
     s.parse()
 }
 
@@ -392,6 +401,7 @@ pub fn run(args: &Args, stop: &AtomicI32) -> anyhow::Result<Summary> {
         dt: args.dt,
         servo_rate: args.servo_rate,
         solver_iterations: args.solver_iterations as usize,
+        velocity_products: args.velocity_products,
         servo_model: args.servo_model,
         supply_voltage: args.supply_voltage,
         sensor_noise: !args.exact_sensors,

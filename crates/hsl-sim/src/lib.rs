@@ -84,7 +84,12 @@
 //! split into physics substeps of at most one servo period. rapier runs `solver_iterations = 1` by
 //! default: each iteration is a substep that rebuilds the multibody's dense mass matrix, so 1 is 3–4×
 //! faster than rapier's default 4, and every validation test passes with it. `length_unit = 0.1`
-//! gives a 0.5 mm penetration slop.
+//! gives a 0.5 mm penetration slop. The free motion's Coriolis, centrifugal and gyroscopic forces are
+//! integrated semi-implicitly (rapier's `(M + dt·B) a = f`); [`SimOptions::velocity_products`] =
+//! [`VelocityProducts::Explicit`] takes them from the step's start instead, as MuJoCo's `implicitfast`
+//! does: 14–15 % less CPU per step, the robot's 10 s stand and squat within the integrator's own error
+//! of the default (`tests/velocity_products.rs`), but an undamped chaotic swing slowly gains energy
+//! (`tests/physics.rs`).
 //!
 //! # Contact and limits
 //! - **Compliant contact.** Every contact is rapier's soft constraint used as an implicit
@@ -174,7 +179,7 @@ pub use error::SimError;
 pub use fall::FallDetector;
 pub use field::{BallOptions, FieldDimensions, FieldOptions, Ground, SceneOptions};
 pub use load_options::{LoadLimits, LoadOptions};
-pub use model::{JointParams, Model, SimOptions};
+pub use model::{JointParams, Model, SimOptions, VelocityProducts};
 pub use sim::{BodyRef, JointDrive, JointRef, JointState, Sim};
 pub use state::SimState;
 pub use wrench::{AppliedWrench, Wrench, WrenchFrame, WrenchKind};

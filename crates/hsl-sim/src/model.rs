@@ -29,6 +29,50 @@ pub struct JointParams {
     pub coulomb: f64,
 }
 
+/// How a step integrates the velocity-product forces (Coriolis, centrifugal, gyroscopic) of the
+/// multibody's free motion ([`SimOptions::velocity_products`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum VelocityProducts {
+    /// Semi-implicitly (rapier's own integration, the default): the free accelerations solve
+    /// `(M + dt·B) a = f`, `B` the derivative of the velocity products with respect to the
+    /// velocities. Energy-stable: a chaotic double pendulum without damping never gains energy
+    /// (`tests/physics.rs`).
+    #[default]
+    SemiImplicit,
+    /// Explicitly: `M a = f`, the velocity products evaluated at the step's start, as MuJoCo's
+    /// `Euler` and `implicitfast` integrators treat them (damping, armature, joint springs and
+    /// contacts stay implicit). About 14 % less CPU per step on the MRL-HSL (no `B` to assemble,
+    /// one factorization instead of two); the walks of the README's acceptance tables come out the
+    /// same to their printed digits or within a few mm and tenths of a degree, but a fast chaotic
+    /// swing without damping slowly gains energy (the double pendulum of `tests/physics.rs`: 1.2 %
+    /// of its exchanged energy over 10 s).
+    Explicit,
+}
+
+impl std::str::FromStr for VelocityProducts {
+    type Err = String;
+
+    /// `semi-implicit` or `explicit` (case-insensitive).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "semi-implicit" => Ok(VelocityProducts::SemiImplicit),
+            "explicit" => Ok(VelocityProducts::Explicit),
+            other => Err(format!(
+                "unknown velocity-product integration {other:?}: expected `semi-implicit` or `explicit`"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for VelocityProducts {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            VelocityProducts::SemiImplicit => "semi-implicit",
+            VelocityProducts::Explicit => "explicit",
+        })
+    }
+}
+
 /// Simulation options that every data value of a model shares.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimOptions {
@@ -41,6 +85,9 @@ pub struct SimOptions {
     /// rapier solver iterations per physics step (each is a substep that rebuilds the multibody's
     /// mass matrix). Default 1, see the crate docs.
     pub solver_iterations: usize,
+    /// How the free motion integrates the velocity-product forces: semi-implicitly (the default) or
+    /// explicitly, as MuJoCo's `implicitfast` (faster; see [`VelocityProducts`]).
+    pub velocity_products: VelocityProducts,
     /// rapier `length_unit` [m]: scales the allowed penetration (0.005·unit) and the prediction
     /// distance. Default 0.1 (0.5 mm slop).
     pub length_unit: f64,
@@ -100,6 +147,7 @@ impl Default for SimOptions {
             dt: 1e-3,
             servo_rate: 1000.0,
             solver_iterations: 1,
+            velocity_products: VelocityProducts::SemiImplicit,
             length_unit: 0.1,
             contact_recycling: true,
             contact_frequency: 12.0,

@@ -278,6 +278,9 @@ impl World {
         if let Some(h) = joints.first() {
             let (mb, _) = physics.multibody_joints.get_mut(*h).expect("joint exists");
             mb.set_self_contacts_enabled(model.options.self_collision);
+            mb.set_implicit_velocity_products(
+                model.options.velocity_products == crate::VelocityProducts::SemiImplicit,
+            );
         }
         // The scene's objects after the robot, so that a floor without them builds the world as before.
         let goals = match &field {

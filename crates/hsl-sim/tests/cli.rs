@@ -119,6 +119,19 @@ fn bad_flag_exits_2_with_usage() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("Usage"));
     let out = Command::new(BIN).arg("dance").output().unwrap();
     assert_eq!(out.status.code(), Some(2));
+    // A flag with a closed set of values names the set.
+    for cmd in ["stand", "walk", "serve"] {
+        let out = Command::new(BIN)
+            .args([cmd, "--velocity-products", "implicit"])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{cmd}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("expected `semi-implicit` or `explicit`"),
+            "{cmd}: {err}"
+        );
+    }
 }
 
 #[test]
@@ -537,7 +550,8 @@ fn fell_is_judged_relative_to_the_start() {
 
 /// `benches/mujoco_compare.py`'s replayed scenes, short (the bench itself is a script the README names): MuJoCo
 /// replays the goals of hsl's squat from its recording, so its chest must go down the squat's 60 mm (at 2 s the
-/// squat is at its bottom), and of a ZMP walk without falling; both print a ratio.
+/// squat is at its bottom), and of a ZMP walk without falling; both print a ratio for hsl's default and
+/// explicit velocity products.
 #[test]
 fn the_mujoco_bench_replays_the_squat_and_the_walk_in_mujoco() {
     let bench = concat!(
@@ -571,7 +585,13 @@ fn the_mujoco_bench_replays_the_squat_and_the_walk_in_mujoco() {
             .expect("python3 with mujoco and mcap (scripts/test.sh puts .venv on PATH)");
         let (stdout, stderr) = text(&out);
         assert!(out.status.success(), "{args:?}: {stdout}\n{stderr}");
-        assert!(stdout.contains("ratio hsl/MuJoCo: "), "{stdout}");
+        // hsl both ways (the default `--velocity-products both`), each with its ratio
+        for mode in ["semi-implicit", "explicit"] {
+            assert!(
+                stdout.contains(&format!("ratio hsl ({mode})/MuJoCo: ")),
+                "{stdout}"
+            );
+        }
         stdout
     };
     let squat = run(&["--scene", "squat", "--seconds", "2"]);

@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use hsl_sim::rapier3d_f64::math::{Pose, Vector};
-use hsl_sim::{Model, RobotConfig, RobotDescription, Sim, SimError, SimOptions};
+use hsl_sim::{Model, RobotConfig, RobotDescription, Sim, SimError, SimOptions, VelocityProducts};
 
 const G: f64 = 9.80665;
 
@@ -164,10 +164,15 @@ fn double_pendulum() -> String {
         .to_string()
 }
 
-#[test]
-fn passive_swing_never_gains_energy() {
-    // A chaotic double pendulum, no damping, no servo, at the default 1 ms step.
-    let model = Model::from_description(desc(&double_pendulum()), fixed_base(2.0)).unwrap();
+/// The chaotic double pendulum, no damping, no servo, at the default 1 ms step, released from
+/// (1.2, -0.8) rad and swung 10 s: (largest gain over the initial energy, mean energy over the
+/// first second, over the last second) [J], and the scale `m g h` of the energy it exchanges [J].
+fn passive_swing(velocity_products: VelocityProducts) -> (f64, f64, f64, f64) {
+    let options = SimOptions {
+        velocity_products,
+        ..fixed_base(2.0)
+    };
+    let model = Model::from_description(desc(&double_pendulum()), options).unwrap();
     let mut sim = Sim::new(model, 0).unwrap();
     sim.set_joint_positions(&[1.2, -0.8]).unwrap();
     let e0 = sim.kinetic_energy() + sim.potential_energy();
@@ -184,15 +189,40 @@ fn passive_swing_never_gains_energy() {
     // Scale: the potential energy the swing exchanges, m g h with h the 0.3 m arm.
     let scale = 0.8 * G * 0.3;
     println!(
-        "passive swing: E0 {e0:.6} J, max E - E0 {max_gain:.3e} J ({:.3} % of m g h = {scale:.3} J), \
-         mean E first second {first:.6} J, last second {last:.6} J",
+        "passive swing ({velocity_products}): E0 {e0:.6} J, max E - E0 {max_gain:.3e} J ({:.3} % of m g h = \
+         {scale:.3} J), mean E first second {first:.6} J, last second {last:.6} J",
         100.0 * max_gain / scale
     );
+    (max_gain, first, last, scale)
+}
+
+#[test]
+fn passive_swing_never_gains_energy() {
+    let (max_gain, first, last, scale) = passive_swing(VelocityProducts::SemiImplicit);
     // Semi-implicit Euler's energy oscillates by O(omega dt) around a conserved value: bounded,
     // never pumped. No sample may exceed E0 by more than 0.5 % of the exchanged energy, and the
     // energy may not drift up (last second's mean <= first second's mean).
     assert!(max_gain <= 5e-3 * scale, "energy overshoot {max_gain} J");
     assert!(last <= first, "energy drifted up: {first} -> {last} J");
+}
+
+#[test]
+fn explicit_velocity_products_let_the_passive_swing_gain_energy_slowly() {
+    // The trade of `VelocityProducts::Explicit` (MuJoCo's implicitfast treatment): the Coriolis and
+    // centrifugal forces from the step's start do work the semi-implicit step does not, so the chaotic
+    // swing gains energy, slowly: measured 1.19 % of m g h at most, the last second 0.15 % of E0 above the
+    // first. Bounded here at 3 % (a first-order error of dt = 1 ms, not a blow-up), and it must gain more
+    // than the semi-implicit swing is allowed to (0.5 %), or the option did not change the integration.
+    let (max_gain, first, last, scale) = passive_swing(VelocityProducts::Explicit);
+    assert!(max_gain <= 3e-2 * scale, "energy overshoot {max_gain} J");
+    assert!(
+        max_gain > 5e-3 * scale,
+        "no more gain than semi-implicit: {max_gain} J"
+    );
+    assert!(
+        last > first && (last - first) / first < 5e-3,
+        "drift {first} -> {last} J"
+    );
 }
 
 /// One MX-106 on a vertical axis turning a disc of known inertia (no gravity load).

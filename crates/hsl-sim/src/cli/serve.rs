@@ -9,8 +9,9 @@ use anyhow::Context;
 
 use super::{
     finish_recording, parse_chunk_seconds, parse_record_rate, parse_seconds, parse_servo_model,
-    parse_voltage,
+    parse_velocity_products, parse_voltage,
 };
+use crate::VelocityProducts;
 use crate::bus::serve::{Endpoint, ServeOptions, ServeReport, Server};
 use crate::bus::{At, BusError, BusOptions, Cycle, FaultOptions, SimBus, TimeMode};
 use crate::record::{RecordError, RecorderOptions};
@@ -76,6 +77,10 @@ pub struct ServeArgs {
     /// Servo parameters: `identified` or `datasheet`.
     #[arg(long, default_value = "identified", value_parser = parse_servo_model)]
     pub servo_model: ServoModelKind,
+    /// The free motion's velocity-product forces: `semi-implicit` (rapier's) or `explicit` (as MuJoCo's
+    /// implicitfast; about 14 % less CPU per step).
+    #[arg(long, default_value = "semi-implicit", value_parser = parse_velocity_products)]
+    pub velocity_products: VelocityProducts,
     /// Servo supply voltage [V], 6..=20.
     #[arg(long, value_name = "VOLTS", value_parser = parse_voltage)]
     pub supply_voltage: Option<f64>,
@@ -231,6 +236,7 @@ pub fn serve(
     }
     let options = SimOptions {
         servo_model: args.servo_model,
+        velocity_products: args.velocity_products,
         supply_voltage: args.supply_voltage,
         sensor_noise: !args.exact_sensors,
         ..SimOptions::default()

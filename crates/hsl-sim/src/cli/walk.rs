@@ -10,8 +10,9 @@ use hsl_motion::{Gait, WalkCommand};
 
 use super::{
     finish_recording, parse_chunk_seconds, parse_in, parse_record_rate, parse_seconds,
-    parse_servo_model,
+    parse_servo_model, parse_velocity_products,
 };
+use crate::VelocityProducts;
 use crate::record::{RecordError, RecorderOptions};
 use crate::servo::ServoModelKind;
 use crate::walk::{
@@ -74,6 +75,10 @@ pub struct WalkArgs {
     /// Servo parameters: `identified` or `datasheet`.
     #[arg(long, default_value = "identified", value_parser = parse_servo_model)]
     pub servo_model: ServoModelKind,
+    /// The free motion's velocity-product forces: `semi-implicit` (rapier's) or `explicit` (as MuJoCo's
+    /// implicitfast; about 14 % less CPU per step).
+    #[arg(long, default_value = "semi-implicit", value_parser = parse_velocity_products)]
+    pub velocity_products: VelocityProducts,
     /// Exact sensor readings: no noise, no bias.
     #[arg(long)]
     pub exact_sensors: bool,
@@ -180,6 +185,7 @@ pub fn walk(args: &WalkArgs, stop: &AtomicI32) -> anyhow::Result<WalkReport> {
     };
     let options = SimOptions {
         servo_model: args.servo_model,
+        velocity_products: args.velocity_products,
         sensor_noise: !args.exact_sensors,
         scene: args.scene.scene().map_err(anyhow::Error::msg)?,
         ..SimOptions::default()
