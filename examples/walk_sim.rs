@@ -3,7 +3,8 @@
 //!
 //! `cargo run --release --example walk_sim -- [darwin|zmp] [vx] [vy] [yaw_rate] [seconds] [leg P gain] > walk.csv`
 //! (`HSL_WALK_PARAMS=file` for other gait parameters, `HSL_WALK_COMMANDS=file` for a timed command file as
-//! `hsl-sim walk --commands` reads); the summary goes to standard error.
+//! `hsl-sim walk --commands` reads, `HSL_WALK_EVERY_STEP=1` for a row every physics step instead of every
+//! control tick); the summary goes to standard error.
 
 use std::io::Write;
 
