@@ -165,3 +165,36 @@ def test_walk_vector_bad_arguments():
         WalkVectorEnv(num_envs=2, mass=2.0)
     with pytest.raises(hsl.ArgumentError, match="command"):
         env.reset(seed=0, options={"command": (0.1, 0.0)})
+
+
+def test_the_envs_take_the_simulators_explicit_velocity_products():
+    """``velocity_products="explicit"`` reaches every Sim the envs build (single and vectorised, Stand and
+    Walk, randomized robots included): the vectorised env still equals the single one bit for bit, and the
+    episode differs from the default's (the keyword acted); a bad value is hsl's ArgumentError."""
+    from hsl.envs.vector import WalkVectorEnv
+
+    acts = np.random.default_rng(3).uniform(-0.3, 0.3, size=(6, 2, 20)).astype(np.float32)
+    for make_vec, make_single in (
+        (lambda **kw: StandVectorEnv(num_envs=2, **KW, **kw), lambda **kw: gym.make("hsl/Stand-v0", **KW, **kw)),
+        (lambda **kw: WalkVectorEnv(num_envs=2, **WKW, **kw), lambda **kw: gym.make("hsl/Walk-v0", **WKW, **kw)),
+    ):
+        venv = make_vec(velocity_products="explicit")
+        _check_env_i_equals_a_single_env(
+            venv, lambda: make_single(velocity_products="explicit").unwrapped, acts, 5
+        )
+        assert all(venv.vsim.sim(i).velocity_products == "explicit" for i in range(2))
+        obs = {}
+        for vp in ("semi-implicit", "explicit"):
+            env = make_single(velocity_products=vp)
+            env.reset(seed=5)
+            for a in acts[:, 0]:
+                o, *_ = env.step(a)
+            obs[vp] = o
+            env.close()
+        assert not np.array_equal(obs["semi-implicit"], obs["explicit"])
+        assert np.abs(obs["semi-implicit"] - obs["explicit"]).max() < 0.05
+        venv.close()
+    with pytest.raises(hsl.ArgumentError, match="explicit"):
+        gym.make("hsl/Walk-v0", velocity_products="implicit")
+    with pytest.raises(hsl.ArgumentError, match="explicit"):
+        StandVectorEnv(num_envs=1, velocity_products="implicit")

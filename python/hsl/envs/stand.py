@@ -25,6 +25,11 @@ collision boxes over a checkered floor, a camera following the chest), one frame
 Seeding: ``reset(seed=...)`` seeds gymnasium's ``np_random``, which draws the initial goal offsets
 (uniform within ``init_noise`` [rad]) and the simulator's sensor-noise seed; the robot then settles
 for ``settle_seconds`` before the first observation. The same seed gives the same episode.
+
+Speed: ``velocity_products="explicit"`` builds the simulator with the Coriolis, centrifugal and gyroscopic
+forces taken from each step's start, as MuJoCo's ``implicitfast`` does (:class:`hsl.Sim`'s keyword): about
+15 % more steps per CPU second, the robot's motion within the integrator's own error of the default
+``"semi-implicit"``.
 """
 
 from __future__ import annotations
@@ -122,6 +127,7 @@ class StandEnv(HslEnvMixin, gym.Env):
         render_mode: Optional[str] = None,
         width: int = 320,
         height: int = 240,
+        velocity_products: str = "semi-implicit",
     ) -> None:
         self._init_render(
             render_mode,
@@ -129,7 +135,7 @@ class StandEnv(HslEnvMixin, gym.Env):
             height,
             " (for a 3D replay, record an MCAP with Sim.record and open it with python -m hsl.view)",
         )
-        self.sim = Sim()
+        self.sim = Sim(velocity_products=velocity_products)
         self.task = StandTask(
             self.sim,
             max_episode_seconds,

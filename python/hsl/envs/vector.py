@@ -80,10 +80,11 @@ class StandVectorEnv(gym.vector.VectorEnv):
         min_height_fraction: float = 0.7,
         threads: Optional[int] = None,
         render_mode: Optional[str] = None,
+        velocity_products: str = "semi-implicit",
     ) -> None:
         self.num_envs = _check_vector_args("hsl/Stand-v0", num_envs, None, render_mode)
         self.render_mode = None
-        self.vsim = VecSim(self.num_envs, threads=threads)
+        self.vsim = VecSim(self.num_envs, threads=threads, velocity_products=velocity_products)
         self.task = StandTask(
             Sim(),
             max_episode_seconds,

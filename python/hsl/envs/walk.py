@@ -36,6 +36,11 @@ it off (exact sensors, nominal robot). The same seed gives the same episode, byt
 
 Rendering: ``render_mode="rgb_array"`` draws the robot with :class:`hsl.render.Renderer` (a camera that
 follows the chest), ``metadata["render_fps"]`` frames per second of simulated time.
+
+Speed: ``velocity_products="explicit"`` builds the simulator with the Coriolis, centrifugal and gyroscopic
+forces taken from each step's start, as MuJoCo's ``implicitfast`` does (:class:`hsl.Sim`'s keyword): about
+15 % more steps per CPU second, the robot's motion within the integrator's own error of the default
+``"semi-implicit"``.
 """
 
 from __future__ import annotations
@@ -116,6 +121,7 @@ class WalkTask:
         max_tilt: float = 0.8,
         min_height_fraction: float = 0.7,
         weights: Optional[Dict[str, float]] = None,
+        velocity_products: str = "semi-implicit",
     ) -> None:
         self.gait = gait
         self.tick_dt = Walker(gait).control_period
@@ -145,7 +151,9 @@ class WalkTask:
                 raise ArgumentError(f"weights: unknown terms {sorted(unknown)} (known: {sorted(self.weights)})")
             self.weights.update({k: float(v) for k, v in weights.items()})
         self.n_inertials = _count_inertials()
-        nominal = Sim(noise=False)
+        # the simulator's integration of the Coriolis forces (hsl.Sim's keyword; a bad value is its ArgumentError)
+        nominal = Sim(noise=False, velocity_products=velocity_products)
+        self.velocity_products = velocity_products
         self.n = nominal.num_joints
         self.lo, self.hi = nominal.joint_limits.T.copy()
         self.physics_steps = int(round(self.tick_dt / nominal.dt))
@@ -206,12 +214,12 @@ class WalkEpisode:
         t = self.task
         seed = int(rng.integers(0, 2**63 - 1))
         if not t.randomize:
-            return Sim(seed=seed, noise=False)
+            return Sim(seed=seed, noise=False, velocity_products=t.velocity_products)
         scales = rng.uniform(1 - t.mass, 1 + t.mass, size=t.n_inertials)
         fr = float(rng.uniform(1 - t.friction, 1 + t.friction))
         self.files.mkdir(parents=True, exist_ok=True)
         urdf, config = robot_files(self.files, scales, fr)
-        return Sim.from_urdf(urdf, config=config, seed=seed, noise=True)
+        return Sim.from_urdf(urdf, config=config, seed=seed, noise=True, velocity_products=t.velocity_products)
 
     def begin(self, rng: np.random.Generator, sim: Sim, options: Optional[dict]) -> None:
         """Draws the command (unless ``options["command"]``), the latency and the leg gains from `rng`, puts
@@ -305,7 +313,7 @@ class WalkEnv(HslEnvMixin, gym.Env):
         self._tmp = tempfile.TemporaryDirectory(prefix="hsl-walk-")
         self.episode = WalkEpisode(t, pathlib.Path(self._tmp.name))
         self.walker = self.episode.walker
-        self.sim = Sim(noise=False)
+        self.sim = Sim(noise=False, velocity_products=t.velocity_products)
         self.n = t.n
         self._z0 = 1.0
 
