@@ -18,6 +18,7 @@ The machine may be shared: the figures are medians of noisy runs; compare ratios
 Build the extension in release first (``maturin develop --release -m crates/hsl-py/Cargo.toml``)::
 
     python benches/vecsim_bench.py [--repeats 5] [--steps 4000] [--no-ray] [--walk]
+                                   [--velocity-products semi-implicit|explicit]
 """
 
 from __future__ import annotations
@@ -63,8 +64,9 @@ def median_rate(run, n_env_steps: int, repeats: int) -> "tuple[float, float]":
     return statistics.median(wall), statistics.median(cpu)
 
 
-def bench_hsl(n: int, threads: int, steps: int, repeats: int) -> "tuple[float, float]":
-    v = hsl.VecSim(n, seed=0, threads=threads)
+def bench_hsl(n: int, threads: int, steps: int, repeats: int,
+              velocity_products: str = "semi-implicit") -> "tuple[float, float]":
+    v = hsl.VecSim(n, seed=0, threads=threads, velocity_products=velocity_products)
     v.step(200)  # onto the floor
     k = max(20, steps // n)
     return median_rate(lambda: v.step(k), n * k, repeats)
@@ -173,6 +175,8 @@ def main() -> None:
     ap.add_argument("--walk", action="store_true", help="also hsl/Walk-v0 vectorised against single envs")
     ap.add_argument("--ray-tasks", type=int, default=4)
     ap.add_argument("--ray-seconds", type=float, default=1.0, help="walking time per task [s]")
+    ap.add_argument("--velocity-products", choices=["semi-implicit", "explicit"], default="semi-implicit",
+                    help="hsl.VecSim's integration of the Coriolis forces (explicit: as MuJoCo's implicitfast)")
     args = ap.parse_args()
     print(f"CPU: {cpu_model()}, {os.cpu_count()} logical CPUs (shared machine: medians of {args.repeats} runs)")
     print(f"hsl {hsl.__version__}", end="")
@@ -180,12 +184,13 @@ def main() -> None:
         import mujoco
 
         print(f", MuJoCo {mujoco.__version__} (mujoco.rollout)", end="")
-    print("\n\nenv-steps per wall second [per CPU second of this process], standing robot, dt 1 ms")
+    print(f"\n\nenv-steps per wall second [per CPU second of this process], standing robot, dt 1 ms, "
+          f"hsl's velocity products {args.velocity_products}")
     print(f"{'N':>4} {'hsl 1 thr':>17} {'hsl 2 thr':>17} {'eff/core':>9} {'MuJoCo 1 thr':>17} {'MuJoCo 2 thr':>17} "
           f"{'eff/core':>9} {'hsl/MuJoCo 2 thr':>17}")
     for n in NS:
-        h1 = bench_hsl(n, 1, args.steps, args.repeats)
-        h2 = bench_hsl(n, 2, args.steps, args.repeats)
+        h1 = bench_hsl(n, 1, args.steps, args.repeats, args.velocity_products)
+        h2 = bench_hsl(n, 2, args.steps, args.repeats, args.velocity_products)
         line = f"{n:>4} {h1[0]:>7.0f} [{h1[1]:>7.0f}] {h2[0]:>7.0f} [{h2[1]:>7.0f}] {h2[0] / (2 * h1[0]):>9.2f}"
         if not args.no_mujoco:
             m1 = bench_mujoco(n, 1, args.steps, args.repeats)
