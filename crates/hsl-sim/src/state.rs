@@ -27,8 +27,8 @@ use crate::wrench::AppliedWrench;
 
 /// The byte form's magic.
 const MAGIC: &[u8; 8] = b"HSLSTATE";
-/// The byte form's version: bump it when the layout changes.
-const VERSION: u32 = 1;
+/// The byte form's version: bump it when the layout changes (2: the multibody's `implicit_velocity_products`).
+const VERSION: u32 = 2;
 
 /// Every rapier set a step reads or writes (the pipeline's workspace excluded).
 #[derive(Clone, Serialize, Deserialize)]

@@ -89,3 +89,27 @@ fn explicit_velocity_products_stand_within_the_integrators_own_error() {
 fn explicit_velocity_products_squat_within_the_integrators_own_error() {
     check(ScenarioKind::Squat);
 }
+
+#[test]
+fn a_state_restores_only_into_a_simulation_of_the_same_velocity_products() {
+    // The option is part of the model's fingerprint: an explicit run's state does not continue in a
+    // semi-implicit simulation (it would integrate otherwise than the state's own model said).
+    let explicit = Model::builtin(SimOptions {
+        velocity_products: VelocityProducts::Explicit,
+        ..SimOptions::default()
+    })
+    .unwrap();
+    let mut a = Sim::new(explicit.clone(), 0).unwrap();
+    a.step(10).unwrap();
+    let state = a.state();
+    let mut semi = Sim::new(Model::builtin(SimOptions::default()).unwrap(), 0).unwrap();
+    assert!(matches!(
+        semi.set_state(&state),
+        Err(hsl_sim::SimError::StateMismatch(_))
+    ));
+    let mut b = Sim::new(explicit, 0).unwrap();
+    b.set_state(&state).unwrap();
+    a.step(100).unwrap();
+    b.step(100).unwrap();
+    assert_eq!(a.state().to_bytes(), b.state().to_bytes());
+}
