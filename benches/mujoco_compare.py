@@ -24,7 +24,7 @@ for those two scenes (requirements-test.txt).
     cargo build --release -p hsl-sim --bin hsl-sim
     python3 benches/mujoco_compare.py [--scene stand|squat|walk] [--seconds 20] [--dt 0.001] [--hsl-bin PATH]
                                       [--walk-args "--gait zmp --vx 0.3"]
-                                      [--velocity-products semi-implicit|explicit|both]
+                                      [--velocity-products semi-implicit|explicit|both] [--repeats N]
 
 `--velocity-products` is hsl-sim's flag of the same name: `semi-implicit` (hsl's default, rapier's
 integration of the Coriolis, centrifugal and gyroscopic forces) or `explicit` (those forces from the step's
@@ -36,6 +36,7 @@ import os
 import re
 import resource
 import shlex
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -158,7 +159,11 @@ def main():
     ap.add_argument("--hsl-bin", default=os.path.join(target, "release", "hsl-sim"))
     ap.add_argument("--velocity-products", choices=["semi-implicit", "explicit", "both"], default="both",
                     help="hsl-sim's integration of the velocity-product forces (default: %(default)s)")
+    ap.add_argument("--repeats", type=int, default=1,
+                    help="alternated rounds of hsl and MuJoCo; with more than one the medians are printed")
     a = ap.parse_args()
+    if a.repeats < 1:
+        sys.exit("--repeats: at least 1")
     if a.scene == "walk" and a.dt != 0.001:
         sys.exit("--dt: the walk scene runs at hsl-sim walk's 1 ms step")
     if not os.path.exists(a.hsl_bin):
@@ -171,26 +176,38 @@ def main():
         # MuJoCo replays the goals of hsl's default (semi-implicit) run
         goals = recorded_goals(hsl_command(a.hsl_bin, a.scene, a.seconds, a.dt, a.walk_args), a.dt,
                                [m.actuator(i).name for i in range(m.nu)])
-    # hsl (each mode), then MuJoCo, in one session; the same number of steps (the walk's include its settle)
-    runs = {v: run_hsl(c) for v, c in cmds.items()}
-    steps = next(iter(runs.values()))["steps"]
-    mj = run_mujoco(m, steps, a.dt, a.scene, goals)
-    mj_sps = mj["steps"] / mj["wall"]
-    # CPU time is robust against other load on the machine; the hsl figure includes loading the
-    # model (a few ms), MuJoCo's covers its rollout only (not building the model or the goals).
-    mj_cpu = mj["steps"] / mj["cpu"]
+    # Each round: hsl (each mode), then MuJoCo, the same number of steps (the walk's include its settle);
+    # with --repeats N the rounds alternate and the medians are printed too (a shared machine's share of the
+    # CPU drifts between runs: compare within a round).
     extra = f", walk {a.walk_args}" if a.scene == "walk" else ""
-    print(f"scene: MRL-HSL {a.scene}{extra}, {steps} steps at dt = {a.dt} s")
-    for v, h in runs.items():
-        hsl_sps, hsl_cpu = h["steps"] / h["wall"], h["steps"] / h["cpu"]
-        print(f"hsl-sim, velocity products {v:13}: {hsl_sps:8.0f} steps/s wall, {hsl_cpu:8.0f} steps/s CPU  "
-              f"(fell: {h['fell']})")
-    print(f"MuJoCo {mj['version']} (implicitfast)      : {mj_sps:8.0f} steps/s wall, {mj_cpu:8.0f} steps/s CPU  "
-          f"(nv {mj['nv']}, chest z {mj['z0']:.4f} -> {mj['z']:.4f} m, lowest {mj['z_min']:.4f} m"
-          + (f"; fell at {mj['fell_at']:.2f} s: not the same scene after that" if mj["fell_at"] else "") + ")")
-    for v, h in runs.items():
-        hsl_sps, hsl_cpu = h["steps"] / h["wall"], h["steps"] / h["cpu"]
-        print(f"ratio hsl ({v})/MuJoCo: {hsl_sps / mj_sps:.3f} (wall), {hsl_cpu / mj_cpu:.3f} (CPU)")
+    ratios = {v: [] for v in modes}
+    for r in range(a.repeats):
+        runs = {v: run_hsl(c) for v, c in cmds.items()}
+        steps = next(iter(runs.values()))["steps"]
+        mj = run_mujoco(m, steps, a.dt, a.scene, goals)
+        mj_sps = mj["steps"] / mj["wall"]
+        # CPU time is robust against other load on the machine; the hsl figure includes loading the
+        # model (a few ms), MuJoCo's covers its rollout only (not building the model or the goals).
+        mj_cpu = mj["steps"] / mj["cpu"]
+        if r == 0:
+            print(f"scene: MRL-HSL {a.scene}{extra}, {steps} steps at dt = {a.dt} s")
+        if a.repeats > 1:
+            print(f"round {r + 1} of {a.repeats}")
+        for v, h in runs.items():
+            hsl_sps, hsl_cpu = h["steps"] / h["wall"], h["steps"] / h["cpu"]
+            print(f"hsl-sim, velocity products {v:13}: {hsl_sps:8.0f} steps/s wall, {hsl_cpu:8.0f} steps/s CPU  "
+                  f"(fell: {h['fell']})")
+        print(f"MuJoCo {mj['version']} (implicitfast)      : {mj_sps:8.0f} steps/s wall, {mj_cpu:8.0f} steps/s CPU  "
+              f"(nv {mj['nv']}, chest z {mj['z0']:.4f} -> {mj['z']:.4f} m, lowest {mj['z_min']:.4f} m"
+              + (f"; fell at {mj['fell_at']:.2f} s: not the same scene after that" if mj["fell_at"] else "") + ")")
+        for v, h in runs.items():
+            hsl_sps, hsl_cpu = h["steps"] / h["wall"], h["steps"] / h["cpu"]
+            ratios[v].append(hsl_cpu / mj_cpu)
+            print(f"ratio hsl ({v})/MuJoCo: {hsl_sps / mj_sps:.3f} (wall), {hsl_cpu / mj_cpu:.3f} (CPU)")
+    if a.repeats > 1:
+        for v, rs in ratios.items():
+            print(f"median over {a.repeats} rounds, hsl ({v})/MuJoCo per CPU s: {statistics.median(rs):.3f} "
+                  f"(range {min(rs):.3f}-{max(rs):.3f})")
 
 
 if __name__ == "__main__":
