@@ -31,7 +31,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => CommandSchedule::constant(command),
     };
     let mut walk = WalkDriver::new(&mut sim, &options, schedule)?;
-    let per_tick = (0.008 / sim.model().options.dt).round() as u64;
+    // a row per control tick, or per physics step with `HSL_WALK_EVERY_STEP`
+    let every = match std::env::var_os("HSL_WALK_EVERY_STEP") {
+        Some(_) => 1,
+        None => (0.008 / sim.model().options.dt).round() as u64,
+    };
     let mut f = std::io::BufWriter::new(std::io::stdout().lock());
     writeln!(
         f,
@@ -39,7 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     for k in 0..walk.total_steps(&sim, arg(4, 12.0)) {
         walk.step(&mut sim)?;
-        if std::env::var_os("HSL_WALK_EVERY_STEP").is_none() && k % per_tick != 0 {
+        if k % every != 0 {
             continue;
         }
         let out = walk.output();

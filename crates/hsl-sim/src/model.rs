@@ -49,27 +49,39 @@ pub enum VelocityProducts {
     Explicit,
 }
 
+impl VelocityProducts {
+    /// Every choice, in the order the error message names them.
+    const ALL: [VelocityProducts; 2] = [VelocityProducts::SemiImplicit, VelocityProducts::Explicit];
+
+    /// The name the CLI, Python and the error messages use.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            VelocityProducts::SemiImplicit => "semi-implicit",
+            VelocityProducts::Explicit => "explicit",
+        }
+    }
+}
+
 impl std::str::FromStr for VelocityProducts {
     type Err = String;
 
     /// `semi-implicit` or `explicit` (case-insensitive).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "semi-implicit" => Ok(VelocityProducts::SemiImplicit),
-            "explicit" => Ok(VelocityProducts::Explicit),
-            other => Err(format!(
-                "unknown velocity-product integration {other:?}: expected `semi-implicit` or `explicit`"
-            )),
-        }
+        let name = s.trim().to_ascii_lowercase();
+        Self::ALL
+            .into_iter()
+            .find(|v| v.as_str() == name)
+            .ok_or_else(|| {
+                format!(
+                    "unknown velocity-product integration {name:?}: expected `semi-implicit` or `explicit`"
+                )
+            })
     }
 }
 
 impl std::fmt::Display for VelocityProducts {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            VelocityProducts::SemiImplicit => "semi-implicit",
-            VelocityProducts::Explicit => "explicit",
-        })
+        f.write_str(self.as_str())
     }
 }
 
